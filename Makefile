@@ -1,0 +1,31 @@
+# Two commands set everything up on a machine with only python3:
+#   make demo   creates .venv, installs jaxpend, reproduces the paper's figures in figures/
+#   make test   runs the test suite in the same venv
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-stamp
+
+.PHONY: demo test bench lint clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/jaxpend paper --out figures/
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -n 2 -q
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/run_all.py
+
+lint: $(STAMP)
+	$(BIN)/ruff check jaxpend tests benchmarks
+	$(BIN)/ruff format --check jaxpend tests benchmarks
+
+clean:
+	rm -rf $(VENV) figures .pytest_cache

@@ -1,0 +1,24 @@
+"""jaxpend: a JAX-accelerated, vectorised explorer for the damped driven pendulum."""
+
+import importlib.metadata
+
+from . import _precision  # noqa: F401  (turns on JAX's x64 mode; see _precision.py)
+from ._grid import PAPER_VALUES as PAPER_VALUES
+from ._grid import Grid as Grid
+from ._models import DampedDrivenPendulum as DampedDrivenPendulum
+from ._models import SpringOscillator as SpringOscillator
+from ._periods import detect_period as detect_period
+from ._periods import rotation_number as rotation_number
+from ._precision import PRECISIONS as PRECISIONS
+from ._section import Section as Section
+from ._section import stroboscope as stroboscope
+from ._section import wrap_angle as wrap_angle
+from ._sin import fast_sin as fast_sin
+from ._solve import Simulation as Simulation
+from ._solve import simulate as simulate
+from ._status import STATUS_NAMES as STATUS_NAMES
+
+try:
+    __version__ = importlib.metadata.version("jaxpend")
+except importlib.metadata.PackageNotFoundError:  # running from a source tree
+    __version__ = "0.0.0"

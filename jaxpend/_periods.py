@@ -1,0 +1,85 @@
+"""Period detection on stroboscopic samples.
+
+The period of a member is the smallest p in 1..max_period for which its samples repeat,
+x[i + p] = x[i] within `tol` for every i in the window, or 0 when none does (chaotic,
+quasi-periodic, or not yet settled).
+
+Why `tol = 1e-6` by default: the integration error of the default method is below 1e-9
+per sample (Dopri8, 32 steps per period), and away from a bifurcation the transient
+decays like exp(-beta t / 2), by 1e-5 per period at the paper's values, so a settled
+periodic orbit repeats to ~1e-9. Distinct points of a period-p orbit are separated by
+far more than 1e-6 except within a sliver of parameter (width ~ tol^2 in A, since the
+split of a period doubling grows like sqrt(A - A_c)) next to each bifurcation; points in
+that sliver are the "few points on the border" that may be labelled either way.
+"""
+
+import functools
+
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, Float, Int
+
+__all__ = ["detect_period", "rotation_number", "DEFAULT_PERIOD_TOL", "MAX_PERIOD"]
+
+DEFAULT_PERIOD_TOL = 1e-6
+MAX_PERIOD = 64
+
+
+def _angle_difference(a, b):
+    return jnp.mod(a - b + jnp.pi, 2 * jnp.pi) - jnp.pi
+
+
+@functools.partial(jax.jit, static_argnames=("max_period",))
+def _detect_period(theta, v, tol, max_period):
+    period = jnp.zeros(theta.shape[:-1], jnp.int32)
+    # Descending, so that the smallest matching p is written last.
+    for p in range(max_period, 0, -1):
+        d_theta = jnp.abs(_angle_difference(theta[..., p:], theta[..., :-p]))
+        d_v = jnp.abs(v[..., p:] - v[..., :-p])
+        repeats = jnp.all(jnp.maximum(d_theta, d_v) <= tol, axis=-1)
+        period = jnp.where(repeats, p, period)
+    return period
+
+
+def detect_period(
+    theta: Float[Array, "*batch samples"],
+    v: Float[Array, "*batch samples"],
+    *,
+    tol: float = DEFAULT_PERIOD_TOL,
+    max_period: int = MAX_PERIOD,
+) -> Int[Array, "*batch"]:
+    """The smallest p in 1..max_period with x[i + p] == x[i] (within tol) for all i.
+
+    **Arguments:**
+
+    - `theta`: stroboscopic angles (wrapped or not; differences are taken mod 2 pi).
+    - `v`: stroboscopic angular velocities, same shape.
+    - `tol`: max-norm tolerance on (theta, v), default 1e-6 (see the module docstring).
+    - `max_period`: largest period tried, default 64; it must be < samples.
+
+    **Returns:** int array of shape batch: the period, or 0 for none.
+    """
+    samples = theta.shape[-1]
+    if not 1 <= max_period < samples:
+        raise ValueError(
+            f"max_period must be in [1, samples - 1] = [1, {samples - 1}], got {max_period}"
+        )
+    theta, v = jnp.asarray(theta), jnp.asarray(v)
+    return _detect_period(theta, v, jnp.asarray(tol, theta.dtype), max_period)
+
+
+@jax.jit
+def rotation_number(
+    turns: Int[Array, "*batch samples_minus_1"], period: Int[Array, "*batch"]
+) -> Int[Array, "*batch"]:
+    """Net turns of the angle over one full cycle of the orbit.
+
+    For a periodic member (period p > 0) it is the sum of `turns` over the last p sample
+    intervals: non-zero means the pendulum rotates (winds over the top) each cycle, zero
+    that it oscillates. For p = 0 it is the net number of turns over the whole window.
+    """
+    n = turns.shape[-1]
+    index = jnp.arange(n)
+    last_cycle = index >= (n - period[..., None])
+    per_cycle = jnp.sum(jnp.where(last_cycle, turns, 0), axis=-1)
+    return jnp.where(period > 0, per_cycle, jnp.sum(turns, axis=-1)).astype(jnp.int32)

@@ -1,0 +1,211 @@
+"""`simulate`: a whole batch of trajectories, saved at requested times.
+
+How the batch stays fast and independent (see `docs/design.md` for the measurements):
+
+- Default, constant steps: `dt0 = T / steps_per_period` with T the drive period. When
+  every member shares T (omega is a scalar) the whole batch is one `diffeqsolve` over
+  the batched state: one step size for all, which is a constant of the method and not
+  chosen from any member's state, so no member can influence another.
+- An adaptive `stepsize_controller`, or a batched omega: a shared adaptive step would
+  couple the members (a chaotic member moved by 21 rad at t = 200 between two batch
+  compositions), so `diffeqsolve` is vmapped over the flattened batch and every member
+  gets its own step sizes. That is slower (measured 3.6x) but exact in its independence.
+"""
+
+import math
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float, Int
+
+from ._models import batch_shape, cast_model
+from ._precision import resolve_dtype
+from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD
+from ._status import STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK
+
+__all__ = ["Simulation", "simulate", "initial_state", "batched_initial_state"]
+
+
+class Simulation(eqx.Module):
+    """A batch of trajectories, like diffrax's `Solution`.
+
+    - `ts`: save times, shape (n_save,).
+    - `ys`: states, shape (*batch, n_save, 2), component last: (theta, theta') or (x, v).
+    - `stats`: dict with `num_steps`, shape batch.
+    - `status`: int per member, shape batch: 0 ok, 1 non-finite, 2 max_steps reached
+      (see `jaxpend.STATUS_NAMES`). Failed members hold NaN; the others are untouched.
+    - `precision`: "float64" or "float32".
+    """
+
+    ts: Float[Array, " n_save"]
+    ys: Float[Array, "*batch n_save 2"]
+    stats: dict
+    status: Int[Array, "*batch"]
+    precision: str = eqx.field(static=True)
+
+
+def initial_state(y0, dtype=None) -> Array:
+    """Stack an initial state `(theta0, v0)` (each a scalar or an array) into (2, *batch).
+
+    An array whose first axis has length 2 is taken to be already stacked.
+    """
+    if isinstance(y0, tuple | list):
+        if len(y0) != 2:
+            raise ValueError(f"y0 must be a pair (position, velocity), got {len(y0)} items")
+        first, second = (jnp.asarray(c, dtype) for c in y0)
+        first, second = jnp.broadcast_arrays(first, second)
+        return jnp.stack([first, second])
+    y0 = jnp.asarray(y0, dtype)
+    if y0.ndim == 0 or y0.shape[0] != 2:
+        raise ValueError(f"y0 must have shape (2, *batch) or be a pair, got shape {y0.shape}")
+    return y0
+
+
+def batched_initial_state(model, y0, dtype) -> tuple[Array, tuple[int, ...]]:
+    """`initial_state(y0)` broadcast with the model's parameters: (2, *batch) and batch."""
+    y0 = initial_state(y0, dtype)
+    shape = jnp.broadcast_shapes(batch_shape(model), y0.shape[1:])
+    leading = (1,) * (len(shape) - (y0.ndim - 1))
+    y0 = jnp.broadcast_to(y0.reshape((2, *leading, *y0.shape[1:])), (2, *shape))
+    return y0, shape
+
+
+def _save_times(t0, t1, ts, n_save):
+    if ts is None:
+        if n_save < 2:
+            raise ValueError(f"n_save must be >= 2, got {n_save}")
+        ts = np.linspace(t0, t1, n_save)
+    ts = np.asarray(ts, dtype=float)
+    if ts.ndim != 1 or ts.size < 1 or not np.all(np.isfinite(ts)):
+        raise ValueError(f"ts must be a non-empty 1-D array of finite times, got {ts!r}")
+    if np.any(np.diff(ts) < 0) or ts[0] < t0 or ts[-1] > t1:
+        raise ValueError(f"ts must be non-decreasing and inside [t0, t1] = [{t0}, {t1}]")
+    return ts
+
+
+def simulate(
+    model: eqx.Module,
+    y0=(0.5, 0.0),
+    t0: float = 0.0,
+    t1: float = 200.0,
+    *,
+    ts=None,
+    n_save: int = 20000,
+    solver: diffrax.AbstractSolver = DEFAULT_SOLVER,
+    stepsize_controller: diffrax.AbstractStepSizeController = diffrax.ConstantStepSize(),
+    steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
+    dt0: float | None = None,
+    max_steps: int | None = None,
+    precision: str = "float64",
+) -> Simulation:
+    """Integrate a batch of models from t0 to t1, saving at `ts`.
+
+    **Arguments:**
+
+    - `model`: a `DampedDrivenPendulum` or `SpringOscillator`; array parameters make a
+      batch.
+    - `y0`: initial state, a pair `(theta0, v0)` of scalars or arrays, or an array of
+      shape (2, *batch). Default `(0.5, 0.0)`, the paper's.
+    - `t0`, `t1`: time span in s (default 0 to 200, the paper's).
+    - `ts`: save times; default `n_save` (20000) evenly spaced times in [t0, t1].
+    - `solver`: a diffrax solver (default `diffrax.Dopri8()`).
+    - `stepsize_controller`: default `diffrax.ConstantStepSize()`, stepping
+      `dt0 = T / steps_per_period` with T the drive period (or the oscillator's period).
+      Pass e.g. `diffrax.PIDController(rtol=1e-8, atol=1e-8)` for adaptive steps; each
+      member then gets its own.
+    - `steps_per_period`: default 32; error 7e-10 at t = 200 on the paper's problem.
+    - `dt0`: overrides `T / steps_per_period`.
+    - `max_steps`: default: the constant-step count, or 100000 for adaptive steps.
+    - `precision`: "float64" (default) or "float32".
+
+    **Returns:** a `Simulation`.
+
+    **Raises:** `ValueError` for bad arguments.
+    """
+    dtype = resolve_dtype(precision)
+    if not math.isfinite(t0) or not math.isfinite(t1) or not t1 > t0:
+        raise ValueError(f"need finite t0 < t1, got t0={t0!r}, t1={t1!r}")
+    if int(steps_per_period) != steps_per_period or steps_per_period < 1:
+        raise ValueError(f"steps_per_period must be an integer >= 1, got {steps_per_period!r}")
+    save_ts = _save_times(t0, t1, ts, n_save)
+    model = cast_model(model, dtype)
+    y0, shape = batched_initial_state(model, y0, dtype)
+    period = _natural_period(model)
+    adaptive = not isinstance(stepsize_controller, diffrax.ConstantStepSize)
+    if dt0 is None:
+        dt0 = period / steps_per_period
+    elif not (math.isfinite(dt0) and dt0 > 0):
+        raise ValueError(f"dt0 must be finite and > 0, got {dt0!r}")
+    dt0 = jnp.asarray(dt0, dtype)
+    if max_steps is None:
+        max_steps = 100_000 if adaptive else int(math.ceil((t1 - t0) / float(dt0.min()))) + 2
+
+    shared_step = not adaptive and dt0.ndim == 0
+    run = _solve_batched if shared_step else _solve_each
+    ys, num_steps, result = run(
+        model, y0, jnp.asarray(t0, dtype), jnp.asarray(t1, dtype), dt0,
+        jnp.asarray(save_ts, dtype), solver, stepsize_controller, max_steps, shape,
+    )
+    # (n_save, 2, *batch) -> (*batch, n_save, 2)
+    ys = jnp.moveaxis(ys, (0, 1), (-2, -1))
+    status = _status(ys, result)
+    ys = jnp.where((status == STATUS_OK)[..., None, None], ys, jnp.nan)
+    return Simulation(
+        ts=jnp.asarray(save_ts, dtype),
+        ys=ys,
+        stats={"num_steps": jnp.broadcast_to(num_steps, shape)},
+        status=status,
+        precision=precision,
+    )
+
+
+def _natural_period(model):
+    if hasattr(model, "drive_period"):
+        period = model.drive_period
+    else:
+        period = model.period
+    # One step size serves the batch only when every member has the same period.
+    if period.ndim and bool(jnp.all(period == period.reshape(-1)[0])):
+        period = period.reshape(-1)[0]
+    return period
+
+
+@eqx.filter_jit
+def _solve_batched(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, shape):
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(model), solver, t0, t1, dt0, y0,
+        saveat=diffrax.SaveAt(ts=save_ts), stepsize_controller=controller,
+        max_steps=max_steps, throw=False,
+    )
+    failed = sol.result != diffrax.RESULTS.successful
+    return sol.ys, sol.stats["num_steps"], jnp.broadcast_to(failed, shape)
+
+
+@eqx.filter_jit
+def _solve_each(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, shape):
+    """vmap over the flattened batch: every member its own (adaptive) step sizes."""
+    size = math.prod(shape)
+    flat_model = jax.tree_util.tree_map(lambda p: jnp.broadcast_to(p, shape).reshape(size), model)
+    flat_y0 = y0.reshape(2, size)
+    flat_dt0 = jnp.broadcast_to(dt0, shape).reshape(size)
+
+    def one(member, y0_member, dt0_member):
+        sol = diffrax.diffeqsolve(
+            diffrax.ODETerm(member), solver, t0, t1, dt0_member, y0_member,
+            saveat=diffrax.SaveAt(ts=save_ts), stepsize_controller=controller,
+            max_steps=max_steps, throw=False,
+        )
+        return sol.ys, sol.stats["num_steps"], sol.result != diffrax.RESULTS.successful
+
+    ys, steps, failed = jax.vmap(one, in_axes=(0, 1, 0), out_axes=(2, 0, 0))(
+        flat_model, flat_y0, flat_dt0
+    )
+    return ys.reshape(ys.shape[:2] + shape), steps.reshape(shape), failed.reshape(shape)
+
+
+def _status(ys, failed):
+    finite = jnp.all(jnp.isfinite(ys), axis=(-2, -1))
+    return jnp.where(failed, STATUS_MAX_STEPS, jnp.where(finite, STATUS_OK, STATUS_NONFINITE))

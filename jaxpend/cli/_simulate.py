@@ -1,0 +1,77 @@
+"""`jaxpend simulate`: trajectories over a grid, written to an npz."""
+
+import numpy as np
+
+from .._io import save_npz_atomic
+from .._solve import simulate
+from .._status import STATUS_NAMES, STATUS_OK
+from ._common import (UsageError, add_output_flags, add_parameter_flags, check_writable,
+                      grid_from_args, positive_int, print_json)
+
+
+def add_parser(subparsers):
+    parser = subparsers.add_parser(
+        "simulate", help="integrate trajectories and save them (npz)",
+        description="Integrate the pendulum over a grid of parameters and initial states. "
+        "Writes ts (n_save,), ys (*grid, n_save, 2) and the parameter values.",
+    )
+    add_parameter_flags(parser)
+    parser.add_argument("--t0", type=float, default=0.0, help="start time, s (default 0)")
+    parser.add_argument("--t1", type=float, default=200.0, help="end time, s (default 200)")
+    parser.add_argument("--n-save", type=positive_int("--n-save", 2), default=20000,
+                        help="number of saved times (default 20000)")
+    parser.add_argument("--rtol", type=float, default=None,
+                        help="adaptive steps with this relative tolerance (default: fixed steps)")
+    parser.add_argument("--atol", type=float, default=None,
+                        help="absolute tolerance for adaptive steps (default: rtol)")
+    parser.add_argument("--steps-per-period", type=positive_int("--steps-per-period"), default=32,
+                        help="fixed steps per drive period (default 32)")
+    add_output_flags(parser, out_default="trajectories.npz", out_help="npz file (default trajectories.npz)")
+    parser.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import diffrax
+
+    import jaxpend  # noqa: F401  (x64 switch)
+
+    grid = grid_from_args(args)
+    check_writable(args.out)
+    for flag in ("t0", "t1"):
+        if not np.isfinite(getattr(args, flag)):
+            raise UsageError(f"--{flag} must be finite, got {getattr(args, flag)}")
+    if not args.t1 > args.t0:
+        raise UsageError(f"--t1 must be > --t0, got t0={args.t0}, t1={args.t1}")
+    controller = diffrax.ConstantStepSize()
+    if args.rtol is not None or args.atol is not None:
+        rtol = args.rtol if args.rtol is not None else args.atol
+        atol = args.atol if args.atol is not None else rtol
+        for flag, value in (("--rtol", rtol), ("--atol", atol)):
+            if not (np.isfinite(value) and value > 0):
+                raise UsageError(f"{flag} must be finite and > 0, got {value}")
+        controller = diffrax.PIDController(rtol=rtol, atol=atol)
+    model, y0 = grid.model_and_state()
+    sol = simulate(model, y0, args.t0, args.t1, n_save=args.n_save, stepsize_controller=controller,
+                   steps_per_period=args.steps_per_period, precision=args.precision)
+    shape = grid.shape
+    ys = np.asarray(sol.ys).reshape(*shape, args.n_save, 2)
+    status = np.asarray(sol.status).reshape(shape)
+    arrays = {"ts": np.asarray(sol.ts), "ys": ys, "status": status,
+              "precision": np.asarray(args.precision)}
+    arrays.update({name: values for name, values in grid.axes.items()})
+    arrays.update({name: np.asarray(value) for name, value in grid.fixed.items()})
+    save_npz_atomic(args.out, arrays)
+    failed = int(np.sum(status != STATUS_OK))
+    if failed:
+        bad = np.argwhere(status != STATUS_OK)[:10].tolist()
+        print(f"jaxpend simulate: {failed} of {status.size} members failed "
+              f"({', '.join(sorted({STATUS_NAMES[int(c)] for c in status[status != STATUS_OK]}))}); "
+              f"first grid indices: {bad}", file=__import__("sys").stderr)
+    if args.json:
+        print_json({"out": args.out, "grid_shape": list(shape), "n_save": args.n_save,
+                    "precision": args.precision, "failed": failed,
+                    "axes": {k: v.tolist() for k, v in grid.axes.items()}, "fixed": grid.fixed,
+                    "final_state": ys[..., -1, :].reshape(-1, 2)[:100].tolist()})
+    else:
+        print(f"wrote {args.out}: ys {ys.shape}, {args.precision}")
+    return 0

@@ -1,0 +1,14 @@
+"""Global JAX settings for the suite, as diffrax and equinox set them."""
+
+import os
+
+# Tests are written for one host CPU device unless they start a subprocess of their own.
+os.environ.setdefault("JAX_PLATFORMS", "cpu")
+
+import jax  # noqa: E402
+
+import jaxpend  # noqa: E402, F401  (turns x64 on, as users get it)
+
+jax.config.update("jax_enable_x64", True)
+jax.config.update("jax_numpy_rank_promotion", "raise")
+jax.config.update("jax_numpy_dtype_promotion", "strict")
