@@ -141,7 +141,10 @@ def simulate(
         raise ValueError(f"dt0 must be finite and > 0, got {dt0!r}")
     dt0 = jnp.asarray(dt0, dtype)
     if max_steps is None:
-        max_steps = 100_000 if adaptive else int(math.ceil((t1 - t0) / float(dt0.min()))) + 2
+        # Rounded up to a power of two: max_steps is static, so this keeps nearby spans on
+        # one compiled program; with SaveAt(ts) it bounds the loop but allocates nothing.
+        needed = int(math.ceil((t1 - t0) / float(dt0.min()))) + 2
+        max_steps = 100_000 if adaptive else 1 << (needed - 1).bit_length()
 
     shared_step = not adaptive and dt0.ndim == 0
     run = _solve_batched if shared_step else _solve_each

@@ -68,8 +68,12 @@ def advance_one_period(
     **Returns:** the state at tau = period_index + 1. The last step ends on the integer
     exactly, so repeated calls accumulate no drift in the stroboscopic phase.
     """
-    tau0 = jnp.asarray(period_index, jnp.result_type(float))
+    # Time in the state's own precision, so that float32 runs stay float32 throughout.
+    tau0 = jnp.asarray(period_index, jnp.result_type(*jax.tree_util.tree_leaves(y)))
     h = 1.0 / steps_per_period
+    tableau = _explicit_tableau(solver)
+    if tableau is not None:
+        return _advance_unrolled(term, tableau, steps_per_period, y, tau0, args)
     state = solver.init(term, tau0, tau0 + h, y, args)
 
     def step(j, carry):
@@ -81,3 +85,63 @@ def advance_one_period(
 
     y, _ = jax.lax.fori_loop(0, steps_per_period, step, (y, state))
     return y
+
+
+# Performance note. diffrax's generic Runge-Kutta step keeps the stages in a buffer of
+# shape (stages, *y) and loops over them with `lax.scan`, so that one code path serves
+# every tableau, implicit ones included. On XLA's CPU backend that costs a buffer write
+# and a small matrix-vector product per stage; for an explicit tableau written out stage
+# by stage (zero coefficients dropped) the whole step fuses into a few loops over the
+# batch, 2.7x faster for Dopri8 at 20000 members (benchmarks/README.md, "levers"). The
+# arithmetic is the same Butcher tableau, so results agree with `solver.step` to
+# rounding; the FSAL stage is not reused across steps, which costs nothing here because
+# XLA drops the unused last stage and recomputes the first (same count of evaluations).
+
+
+def _explicit_tableau(solver):
+    """(a_lower, b_sol, c) as Python floats for a diffrax explicit RK solver, else None."""
+    tableau = getattr(solver, "tableau", None)
+    if not isinstance(solver, diffrax.AbstractERK) or tableau is None:
+        return None
+    if not isinstance(tableau, diffrax.ButcherTableau):  # e.g. a multi-tableau method
+        return None
+    a_lower = tuple(tuple(float(x) for x in row) for row in tableau.a_lower)
+    b_sol = tuple(float(x) for x in tableau.b_sol)
+    c = (0.0, *(float(x) for x in tableau.c))
+    return a_lower, b_sol, c
+
+
+def _advance_unrolled(term, tableau, steps_per_period, y, tau0, args):
+    """`steps_per_period` explicit RK steps of size 1/steps_per_period, stages unrolled."""
+    a_lower, b_sol, c = tableau
+    h = 1.0 / steps_per_period
+    # The last stage whose value the solution uses; later ones (error estimate, FSAL)
+    # are not evaluated.
+    last = max(i for i, b in enumerate(b_sol) if b != 0.0)
+
+    def combine(y, weights, ks, scale):
+        terms = [(scale * w, k) for w, k in zip(weights, ks) if w != 0.0]
+        return jax.tree_util.tree_map(
+            lambda y_leaf, *k_leaves: _axpy_sum(y_leaf, [(w, k) for (w, _), k in
+                                                         zip(terms, k_leaves)]),
+            y, *[k for _, k in terms],
+        )
+
+    def step(j, y):
+        t = tau0 + j * h
+        # The last step ends on the integer exactly: no drift of the stroboscopic phase.
+        h_j = jnp.where(j + 1 == steps_per_period, tau0 + 1.0 - t, h)
+        ks = [term.vf(t, y, args)]
+        for i in range(1, last + 1):
+            y_i = combine(y, a_lower[i - 1], ks, h_j)
+            ks.append(term.vf(t + c[i] * h_j, y_i, args))
+        return combine(y, b_sol, ks, h_j)
+
+    return jax.lax.fori_loop(0, steps_per_period, step, y)
+
+
+def _axpy_sum(y, weighted):
+    out = y
+    for w, k in weighted:
+        out = out + jnp.asarray(w, k.dtype) * k
+    return out

@@ -8,7 +8,7 @@ import sys
 from ._common import UsageError
 
 # Subcommand modules, in the order `jaxpend --help` lists them.
-SUBCOMMANDS = ["simulate"]
+SUBCOMMANDS = ["simulate", "lyapunov", "lyapunov-map"]
 
 
 class _Parser(argparse.ArgumentParser):

@@ -1,0 +1,127 @@
+"""`jaxpend lyapunov`: the largest Lyapunov exponent (and the spectrum) per grid point."""
+
+import sys
+
+import numpy as np
+
+from ._common import (UsageError, add_output_flags, add_parameter_flags, check_writable,
+                      grid_from_args, positive_int, print_json)
+
+METHODS = ("tangent", "two-trajectory", "paper")
+
+
+def add_parser(subparsers):
+    parser = subparsers.add_parser(
+        "lyapunov", help="Lyapunov exponents (tangent space, two-trajectory, or the paper's fit)",
+        description="Lyapunov exponents of the pendulum, one value per grid point. "
+        "tangent: the spectrum (lambda_1, lambda_2) from the variational equations "
+        "(Benettin et al. 1980); two-trajectory: lambda_max from a renormalised pair "
+        "(ChaosTools' lyapunov); paper: the paper's literal eps = 2.22e-16 pair and a "
+        "straight-line fit. Range flags (START:STOP:NUM) print a table, or write an npz "
+        "with --out.",
+    )
+    add_parameter_flags(parser)
+    parser.add_argument("--periods", type=positive_int("--periods"), default=2000,
+                        help="drive periods averaged over (default 2000)")
+    parser.add_argument("--transient", type=positive_int("--transient", 0), default=200,
+                        help="drive periods discarded first (default 200)")
+    parser.add_argument("--method", choices=METHODS, default="tangent",
+                        help="estimator (default tangent)")
+    parser.add_argument("--steps-per-period", type=positive_int("--steps-per-period"),
+                        default=32, help="fixed Dopri8 steps per drive period (default 32)")
+    parser.add_argument("--d0", type=float, default=1e-9,
+                        help="two-trajectory separation, norm of (rad, rad/s) (default 1e-9)")
+    add_output_flags(parser, out_help="npz file for a grid (default: print a table)")
+    parser.set_defaults(func=run)
+
+
+def compute(grid, *, method, periods, transient, steps_per_period, d0, precision):
+    """lambda_max (*grid), spectrum (*grid, 2) or None, status (*grid)."""
+    model, y0 = grid.model_and_state()
+    shape = grid.shape
+    if method == "tangent":
+        from .._lyapunov import tangent_lyapunov
+
+        result = tangent_lyapunov(model, y0, periods=periods, transient=transient,
+                                  steps_per_period=steps_per_period, precision=precision)
+        spectrum = np.asarray(result.exponents).reshape(*shape, 2)
+        return spectrum[..., 0], spectrum, np.asarray(result.status).reshape(shape)
+    if method == "two-trajectory":
+        from .._two_trajectory import two_trajectory_lyapunov
+
+        if not (np.isfinite(d0) and 0 < d0 < 1e-2):
+            raise UsageError(f"--d0 must be in (0, 1e-2), got {d0}")
+        result = two_trajectory_lyapunov(model, y0, periods=periods, transient=transient, d0=d0,
+                                         steps_per_period=steps_per_period, precision=precision)
+        return (np.asarray(result.lambda_max).reshape(shape), None,
+                np.asarray(result.status).reshape(shape))
+    try:
+        from .._lyapunov_paper import paper_lyapunov
+    except ImportError:
+        raise UsageError("--method paper needs jaxpend._lyapunov_paper, which is not "
+                         "installed in this build; allowed: tangent, two-trajectory") from None
+    from .._lyapunov import paper_method_lambda
+
+    lam = paper_method_lambda(paper_lyapunov, model, y0, periods=periods, precision=precision)
+    lam = np.asarray(lam).reshape(shape)
+    return lam, None, np.where(np.isfinite(lam), 0, 1).astype(np.int32)
+
+
+def run(args) -> int:
+    import jaxpend  # noqa: F401  (x64 switch)
+    from .._io import save_npz_atomic
+    from .._status import STATUS_OK
+
+    grid = grid_from_args(args)
+    if args.out is not None:
+        check_writable(args.out)
+    if args.periods < 2:
+        raise UsageError(f"--periods must be >= 2, got {args.periods}")
+    lam, spectrum, status = compute(
+        grid, method=args.method, periods=args.periods, transient=args.transient,
+        steps_per_period=args.steps_per_period, d0=args.d0, precision=args.precision,
+    )
+    parameters = {**grid.fixed, **{name: values for name, values in grid.axes.items()}}
+    failed = int(np.sum(status != STATUS_OK))
+    if failed:
+        print(f"jaxpend lyapunov: {failed} of {status.size} points failed (non-finite)",
+              file=sys.stderr)
+    if args.out is not None:
+        arrays = {"lambda_max": lam, "status": status, "method": np.asarray(args.method),
+                  "periods": np.asarray(args.periods), "transient": np.asarray(args.transient),
+                  "precision": np.asarray(args.precision)}
+        if spectrum is not None:
+            arrays["spectrum"] = spectrum
+        arrays.update({name: values for name, values in grid.axes.items()})
+        arrays.update({name: np.asarray(value) for name, value in grid.fixed.items()})
+        save_npz_atomic(args.out, arrays)
+    if args.json:
+        summary = {"method": args.method, "periods": args.periods, "transient": args.transient,
+                   "precision": args.precision, "parameters": parameters,
+                   "lambda_max": lam.item() if lam.ndim == 0 else lam,
+                   "grid_shape": list(grid.shape), "failed": failed}
+        if spectrum is not None:
+            summary["spectrum"] = spectrum
+            summary["spectrum_sum"] = spectrum.sum(axis=-1)
+        if args.out is not None:
+            summary["out"] = args.out
+        print_json(summary)
+    elif args.out is not None:
+        print(f"wrote {args.out}: lambda_max {lam.shape} ({args.method})")
+    else:
+        _print_table(grid, lam, spectrum)
+    return 0
+
+
+def _print_table(grid, lam, spectrum):
+    names = list(grid.axes)
+    header = [*names, "lambda_max"] + (["lambda_2", "sum"] if spectrum is not None else [])
+    print("  ".join(f"{h:>12}" for h in header))
+    columns = [grid.flat_values(name) for name in names]
+    flat_lam = lam.reshape(-1)
+    flat_spec = None if spectrum is None else spectrum.reshape(-1, 2)
+    for i in range(flat_lam.size):
+        row = [f"{c[i]:12.6g}" for c in columns] + [f"{flat_lam[i]:12.6f}"]
+        if flat_spec is not None:
+            row += [f"{flat_spec[i, 1]:12.6f}", f"{flat_spec[i].sum():12.6f}"]
+        print("  ".join(row))

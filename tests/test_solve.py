@@ -1,0 +1,117 @@
+"""`simulate` against scipy's DOP853, its convergence order, and batch independence."""
+
+import diffrax
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxpend
+from helpers import dop853, pendulum_rhs
+
+AMPLITUDES = np.array([1.0, 1.2, 1.35, 1.45, 1.5])
+
+
+def test_agrees_with_dop853_over_fifty_seconds():
+    ts = np.linspace(0.0, 50.0, 201)
+    sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=jnp.asarray(AMPLITUDES)), ts=ts, t1=50.0)
+    for i, amplitude in enumerate(AMPLITUDES):
+        reference = dop853(pendulum_rhs(A=amplitude), (0.5, 0.0), ts)
+        # Default method error ~1e-10 per 50 s; chaos (A = 1.5) amplifies it at most ~e^5.
+        np.testing.assert_allclose(sol.ys[i], reference, atol=1e-8)
+
+
+@pytest.mark.parametrize("solver,order", [(diffrax.Dopri8(), 8), (diffrax.Tsit5(), 5)])
+def test_observed_convergence_order(solver, order):
+    reference = dop853(pendulum_rhs(A=1.2), (0.5, 0.0), [0.0, 30.0], rtol=1e-13, atol=1e-13)[-1]
+    steps = np.array([6, 8, 12, 16]) if order == 8 else np.array([12, 16, 24, 32])
+    errors = []
+    for n in steps:
+        sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=1.2), t1=30.0, ts=[30.0],
+                               solver=solver, steps_per_period=int(n))
+        errors.append(np.max(np.abs(np.asarray(sol.ys[-1]) - reference)))
+    slope = -np.polyfit(np.log(steps), np.log(errors), 1)[0]
+    # The asymptotic regime is reached within half an order at these step counts.
+    assert order - 0.5 < slope < order + 1.0, (slope, errors)
+
+
+def test_default_accuracy_beats_odeint_defaults_at_t200():
+    # scipy odeint's defaults give ~4e-7 at t = 200 on this window (benchmarks/solver_choice.py);
+    # the default here must be at least as accurate.
+    amplitudes = np.linspace(1.30, 1.40, 3)
+    sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=jnp.asarray(amplitudes)), ts=[200.0])
+    for i, amplitude in enumerate(amplitudes):
+        reference = dop853(pendulum_rhs(A=amplitude), (0.5, 0.0), [0.0, 200.0], rtol=1e-13, atol=1e-13)
+        assert np.max(np.abs(np.asarray(sol.ys[i, -1]) - reference[-1])) < 4e-7
+
+
+def test_batch_equals_loop_of_single_solves():
+    batch = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=jnp.asarray(AMPLITUDES)), t1=60.0, n_save=7)
+    for i, amplitude in enumerate(AMPLITUDES):
+        single = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=float(amplitude)), t1=60.0, n_save=7)
+        # Same arithmetic; only XLA's vector versus scalar code paths may round a
+        # multiply-add differently (1 ulp, 1e-16), which the transient chaos of these
+        # members amplifies by up to ~1e4 in 60 s (measured 3e-12 at A = 1.2).
+        np.testing.assert_allclose(batch.ys[i], single.ys, rtol=0, atol=1e-10)
+
+
+@pytest.mark.parametrize("controller", [diffrax.ConstantStepSize(),
+                                        diffrax.PIDController(rtol=1e-8, atol=1e-8)])
+def test_a_member_does_not_depend_on_its_batch_mates(controller):
+    def chaotic_member(amplitudes, index):
+        sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=jnp.asarray(amplitudes)), t1=200.0,
+                               ts=[200.0], stepsize_controller=controller)
+        return np.asarray(sol.ys[index, -1])
+
+    first = chaotic_member([1.5, 1.1, 1.2, 1.3], 0)
+    second = chaotic_member([1.0, 1.47, 1.5, 1.45], 2)
+    # A shared adaptive step moved this chaotic member by 21 rad at t = 200; independent
+    # members agree bit for bit in the same code path.
+    np.testing.assert_array_equal(first, second)
+
+
+def test_float32_is_an_option_and_is_reported():
+    sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=1.2), t1=20.0, n_save=5, precision="float32")
+    assert sol.precision == "float32"
+    assert sol.ys.dtype == jnp.float32
+    reference = dop853(pendulum_rhs(A=1.2), (0.5, 0.0), np.asarray(sol.ts, dtype=float))
+    # float32 rounding (6e-8 relative) over ~700 steps.
+    np.testing.assert_allclose(sol.ys, reference, atol=1e-4)
+
+
+def test_float64_is_the_default():
+    sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(), t1=1.0, n_save=2)
+    assert sol.precision == "float64" and sol.ys.dtype == jnp.float64
+
+
+def test_failed_member_is_isolated():
+    # g = 1e300 overflows sin's prefactor: that member becomes non-finite, the others not.
+    good = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=jnp.array([1.2, 1.3])), t1=10.0, n_save=3)
+    mixed = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=jnp.array([1.2, 1.3, 1.2]),
+                                                          g=jnp.array([10.0, 10.0, 1e300])),
+                             t1=10.0, n_save=3)
+    assert mixed.status.tolist() == [0, 0, jaxpend._status.STATUS_NONFINITE]
+    assert np.all(np.isnan(mixed.ys[2]))
+    np.testing.assert_allclose(mixed.ys[:2], good.ys, rtol=0, atol=1e-14)
+
+
+def test_second_call_does_not_recompile():
+    compiles = []
+    jax.monitoring.register_event_duration_secs_listener(
+        lambda event, duration, **kwargs: compiles.append(event)
+        if event == "/jax/core/compile/backend_compile_duration" else None
+    )
+    model = jaxpend.DampedDrivenPendulum(A=jnp.array([1.1, 1.2, 1.3]))
+    jaxpend.simulate(model, t1=20.0, n_save=5).ys.block_until_ready()
+    before = len(compiles)
+    other = jaxpend.DampedDrivenPendulum(A=jnp.array([1.4, 1.45, 1.5]))
+    jaxpend.simulate(other, t1=20.0, n_save=5).ys.block_until_ready()
+    assert len(compiles) == before
+
+
+@pytest.mark.parametrize("kwargs,match", [({"n_save": 1}, "n_save"), ({"t1": -1.0}, "t1"),
+                                          ({"precision": "float16"}, "precision"),
+                                          ({"steps_per_period": 0}, "steps_per_period")])
+def test_bad_arguments_are_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        jaxpend.simulate(jaxpend.DampedDrivenPendulum(), **kwargs)
