@@ -11,8 +11,12 @@ STAMP := $(VENV)/.installed-stamp
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
+
+$(VENV)/.bench-stamp: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[bench]'
+	touch $@
 
 demo: $(STAMP)
 	$(BIN)/jaxpend paper --out figures/
@@ -20,10 +24,11 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q
 
-bench: $(STAMP)
+bench: $(VENV)/.bench-stamp
 	$(BIN)/python benchmarks/run_all.py
 
 lint: $(STAMP)
+	$(BIN)/python -m pip install --quiet ruff
 	$(BIN)/ruff check jaxpend tests benchmarks
 	$(BIN)/ruff format --check jaxpend tests benchmarks
 
