@@ -3,10 +3,21 @@
 import importlib.metadata
 
 from . import _precision  # noqa: F401  (turns on JAX's x64 mode; see _precision.py)
+from ._basins import Basins as Basins
+from ._basins import basins as basins
+from ._bifurcation import bifurcation as bifurcation
 from ._grid import PAPER_VALUES as PAPER_VALUES
 from ._grid import Grid as Grid
+from ._lyapunov import LyapunovSpectrum as LyapunovSpectrum
+from ._lyapunov import tangent_lyapunov as tangent_lyapunov
+from ._lyapunov_paper import PaperLyapunov as PaperLyapunov
+from ._lyapunov_paper import paper_lyapunov as paper_lyapunov
 from ._models import DampedDrivenPendulum as DampedDrivenPendulum
 from ._models import SpringOscillator as SpringOscillator
+from ._orbit import OrbitKernel as OrbitKernel
+from ._orbit import OrbitSweep as OrbitSweep
+from ._orbit import sweep_orbits as sweep_orbits
+from ._period_map import period_map as period_map
 from ._periods import detect_period as detect_period
 from ._periods import rotation_number as rotation_number
 from ._precision import PRECISIONS as PRECISIONS
@@ -17,6 +28,9 @@ from ._sin import fast_sin as fast_sin
 from ._solve import Simulation as Simulation
 from ._solve import simulate as simulate
 from ._status import STATUS_NAMES as STATUS_NAMES
+from ._sweep import run_sweep as run_sweep
+from ._two_trajectory import TwoTrajectoryLyapunov as TwoTrajectoryLyapunov
+from ._two_trajectory import two_trajectory_lyapunov as two_trajectory_lyapunov
 
 try:
     __version__ = importlib.metadata.version("jaxpend")

@@ -9,6 +9,14 @@ import numpy as np
 __all__ = ["save_npz_atomic", "write_text_atomic"]
 
 
+def _publish(temporary: str, path: str) -> None:
+    """Give the temporary file ordinary permissions (mkstemp makes it 0600), then rename."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(temporary, 0o666 & ~umask)
+    os.replace(temporary, path)
+
+
 def save_npz_atomic(path: str, arrays: dict) -> None:
     """`np.savez` to `path` atomically (the file is either absent, old, or complete)."""
     directory = os.path.dirname(os.path.abspath(path))
@@ -19,7 +27,7 @@ def save_npz_atomic(path: str, arrays: dict) -> None:
             np.savez(file, **arrays)
             file.flush()
             os.fsync(file.fileno())
-        os.replace(temporary, path)
+        _publish(temporary, path)
     except BaseException:
         if os.path.exists(temporary):
             os.remove(temporary)
@@ -36,7 +44,7 @@ def write_text_atomic(path: str, text: str) -> None:
             file.write(text)
             file.flush()
             os.fsync(file.fileno())
-        os.replace(temporary, path)
+        _publish(temporary, path)
     except BaseException:
         if os.path.exists(temporary):
             os.remove(temporary)

@@ -34,6 +34,7 @@ exponents for smooth dynamical systems and for Hamiltonian systems; a method for
 all of them. Meccanica 15, 9-20 and 21-30.
 """
 
+import dataclasses
 from collections.abc import Callable
 
 import diffrax
@@ -43,13 +44,14 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float, Int
 
 from ._models import cast_model
+from ._periods import MAX_PERIOD, detect_period
 from ._precision import resolve_dtype
 from ._solve import batched_initial_state
 from ._status import STATUS_NONFINITE, STATUS_OK
 from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD, PhaseTime, advance_one_period
 
 __all__ = ["LyapunovSpectrum", "tangent_lyapunov", "lyapunov_spectrum_core", "Tangent",
-           "gram_schmidt", "initial_tangents"]
+           "gram_schmidt", "initial_tangents", "recentre_shift", "LyapunovMapKernel"]
 
 
 class LyapunovSpectrum(eqx.Module):
@@ -184,9 +186,16 @@ def lyapunov_spectrum_core(
     # Seconds per renormalisation interval, per member.
     interval = renormalize_every * jnp.broadcast_to(jnp.asarray(period, dtype), y0.shape[1:])
 
+    # The last `samples` states go to a ring buffer in the carry (updated in place), so
+    # that one scan body serves every period: the Dopri8 step on (y, W) is compiled once.
+    ring = max(samples, 1)
+    buffer = jnp.zeros((ring, *y0.shape), dtype)
+
     def one_period(carry, j):
-        y, tangents, log_sum = carry
-        y_next, tangents = advance_one_period(
+        y, tangents, log_sum, buffer = carry
+        buffer = jnp.where(j >= periods - samples,
+                           jax.lax.dynamic_update_index_in_dim(buffer, y, j % ring, 0), buffer)
+        y, tangents = advance_one_period(
             tangent_term, solver, steps_per_period, (y, tangents), transient + j
         )
         orthonormal, stretch = gram_schmidt(tangents)
@@ -194,27 +203,17 @@ def lyapunov_spectrum_core(
         renormalize = done % renormalize_every == 0
         tangents = jnp.where(renormalize, orthonormal, tangents)
         log_sum = jnp.where(renormalize, log_sum + jnp.log(stretch), log_sum)
+        if not history:
+            return (y, tangents, log_sum, buffer), None
         renormalisations = (done // renormalize_every).astype(dtype)
-        estimate = log_sum / (renormalisations * interval)[None]
-        return (y_next, tangents, log_sum), (estimate if history else None, y)
+        return (y, tangents, log_sum, buffer), log_sum / (renormalisations * interval)[None]
 
-    head = periods - samples
-    carry = (y, tangents0, log_sum)
-    carry, (history_head, _) = jax.lax.scan(
-        lambda c, j: _drop_state(one_period(c, j)), carry, jnp.arange(head)
-    )
-    carry, (history_tail, ys) = jax.lax.scan(one_period, carry, head + jnp.arange(samples))
-    y, _, log_sum = carry
+    carry = (y, tangents0, log_sum, buffer)
+    (y, _, log_sum, buffer), estimates = jax.lax.scan(one_period, carry, jnp.arange(periods))
+    # Chronological order: the oldest kept state sits at index (periods - samples) % ring.
+    ys = jnp.roll(buffer, -((periods - samples) % ring), axis=0)[:samples]
     exponents = log_sum / ((periods // renormalize_every) * interval)[None]
-    estimates = None
-    if history:
-        estimates = jnp.concatenate([history_head, history_tail], axis=0)
     return exponents, estimates, ys, y
-
-
-def _drop_state(result):
-    carry, (estimate, _) = result
-    return carry, (estimate, None)
 
 
 def tangent_lyapunov(
@@ -307,3 +306,54 @@ def _check(**counts):
         low = minimum.get(name, 1)
         if isinstance(value, bool) or int(value) != value or value < low:
             raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+
+
+
+@dataclasses.dataclass(frozen=True)
+class LyapunovMapKernel:
+    """A sweep kernel `kernel(model, y0) -> {"lambda_max", "lambda_2", "period"}`.
+
+    For `jaxpend._sweep.run_sweep`: `model` with 1-D parameters of length n, `y0` (2, n);
+    returns the two exponents (n,) and the stroboscopic period (n,) int32 (0 = none),
+    detected by `detect_period` on the last `samples` states of the same integration
+    (default min(periods, 128); periods up to min(64, samples - 1)). Pure and jit-able;
+    frozen, so equal kernels hash equal and share one compile.
+    """
+
+    periods: int = 500
+    transient: int = 200
+    samples: int | None = None
+    steps_per_period: int = DEFAULT_STEPS_PER_PERIOD
+    solver: diffrax.AbstractSolver = DEFAULT_SOLVER
+
+    def __post_init__(self):
+        _check(periods=self.periods, transient=self.transient,
+               steps_per_period=self.steps_per_period)
+        if not 2 <= self.n_samples <= self.periods:
+            raise ValueError(f"samples must be in [2, periods = {self.periods}], "
+                             f"got {self.samples}")
+
+    @property
+    def n_samples(self) -> int:
+        return min(self.periods, 2 * MAX_PERIOD) if self.samples is None else self.samples
+
+    outputs = {"lambda_max": ((), "float64"), "lambda_2": ((), "float64"),
+               "period": ((), "int32")}
+
+    def __call__(self, model, y0):
+        y0 = jnp.asarray(y0)
+        shape = y0.shape[1:]
+        period = jnp.broadcast_to(model.drive_period, shape).astype(y0.dtype)
+        exponents, _, ys, y_final = lyapunov_spectrum_core(
+            model, period, y0, initial_tangents(2, 2, shape, y0.dtype),
+            transient=self.transient, periods=self.periods, samples=self.n_samples,
+            solver=self.solver, steps_per_period=self.steps_per_period,
+        )
+        exponents = -jnp.sort(-jnp.moveaxis(exponents, 0, -1), axis=-1)
+        finite = jnp.all(jnp.isfinite(exponents), axis=-1) & jnp.all(jnp.isfinite(y_final), 0)
+        exponents = jnp.where(finite[..., None], exponents, jnp.nan)
+        theta = jnp.moveaxis(ys[:, 0], 0, -1)
+        v = jnp.moveaxis(ys[:, 1], 0, -1)
+        found = detect_period(theta, v, max_period=min(MAX_PERIOD, self.n_samples - 1))
+        return {"lambda_max": exponents[..., 0], "lambda_2": exponents[..., 1],
+                "period": jnp.where(finite, found, 0).astype(jnp.int32)}

@@ -1,8 +1,8 @@
 """Period detection on stroboscopic samples.
 
 The period of a member is the smallest p in 1..max_period for which its samples repeat,
-x[i + p] = x[i] within `tol` for every i in the window, or 0 when none does (chaotic,
-quasi-periodic, or not yet settled).
+x[i] = x[i - p] within `tol` for every i in the window (the last samples - max_period
+samples), or 0 when none does (chaotic, quasi-periodic, or not yet settled).
 
 Why `tol = 1e-6` by default: the integration error of the default method is below 1e-9
 per sample (Dopri8, 32 steps per period), and away from a bifurcation the transient
@@ -31,14 +31,24 @@ def _angle_difference(a, b):
 
 @functools.partial(jax.jit, static_argnames=("max_period",))
 def _detect_period(theta, v, tol, max_period):
-    period = jnp.zeros(theta.shape[:-1], jnp.int32)
-    # Descending, so that the smallest matching p is written last.
-    for p in range(max_period, 0, -1):
-        d_theta = jnp.abs(_angle_difference(theta[..., p:], theta[..., :-p]))
-        d_v = jnp.abs(v[..., p:] - v[..., :-p])
+    samples = theta.shape[-1]
+    window = samples - max_period
+    # The last `window` samples, each compared with the sample p periods earlier: the
+    # same window for every p, so one compiled loop body serves all p (an unrolled
+    # loop over 64 slices of different lengths took 2 s to compile).
+    theta_now, v_now = theta[..., max_period:], v[..., max_period:]
+
+    def body(i, period):
+        p = max_period - i  # descending, so that the smallest matching p is written last
+        theta_then = jax.lax.dynamic_slice_in_dim(theta, max_period - p, window, axis=-1)
+        v_then = jax.lax.dynamic_slice_in_dim(v, max_period - p, window, axis=-1)
+        d_theta = jnp.abs(_angle_difference(theta_now, theta_then))
+        d_v = jnp.abs(v_now - v_then)
         repeats = jnp.all(jnp.maximum(d_theta, d_v) <= tol, axis=-1)
-        period = jnp.where(repeats, p, period)
-    return period
+        return jnp.where(repeats, p, period)
+
+    period = jnp.zeros(theta.shape[:-1], jnp.int32)
+    return jax.lax.fori_loop(0, max_period, body, period)
 
 
 def detect_period(
@@ -48,7 +58,11 @@ def detect_period(
     tol: float = DEFAULT_PERIOD_TOL,
     max_period: int = MAX_PERIOD,
 ) -> Int[Array, "*batch"]:
-    """The smallest p in 1..max_period with x[i + p] == x[i] (within tol) for all i.
+    """The smallest p in 1..max_period with x[i] == x[i - p] (within tol) over the window.
+
+    The window is the last `samples - max_period` samples; every one of them must equal
+    the sample p drive periods before it, in both theta (mod 2 pi) and v. With
+    `samples >= 2 * max_period` every point of a cycle is checked at least once.
 
     **Arguments:**
 
@@ -79,7 +93,7 @@ def rotation_number(
     that it oscillates. For p = 0 it is the net number of turns over the whole window.
     """
     n = turns.shape[-1]
-    index = jnp.arange(n)
+    index = jnp.broadcast_to(jnp.arange(n, dtype=period.dtype), turns.shape)
     last_cycle = index >= (n - period[..., None])
     per_cycle = jnp.sum(jnp.where(last_cycle, turns, 0), axis=-1)
     return jnp.where(period > 0, per_cycle, jnp.sum(turns, axis=-1)).astype(jnp.int32)

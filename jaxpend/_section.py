@@ -72,11 +72,9 @@ def stroboscope(
     dtype = resolve_dtype(precision)
     model = cast_model(model, dtype)
     y0, _ = batched_initial_state(model, y0, dtype)
-    theta, v, status = _stroboscope(model, y0, transient, samples, solver, steps_per_period)
-    wrapped = wrap_angle(theta)
-    turns = jnp.round((jnp.diff(theta, axis=-1) - jnp.diff(wrapped, axis=-1)) / (2 * jnp.pi))
-    return Section(theta=wrapped, v=v, turns=turns.astype(jnp.int32), status=status,
-                   precision=precision)
+    theta, v, turns, status = _stroboscope(model, y0, transient, samples, solver,
+                                           steps_per_period)
+    return Section(theta=theta, v=v, turns=turns, status=status, precision=precision)
 
 
 def _check_counts(**counts):
@@ -86,25 +84,42 @@ def _check_counts(**counts):
             raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
 
 
+def _wrap_turns(y):
+    """Wrap the angle y[0] to [-pi, pi) and count the whole turns removed.
+
+    The vector field sees theta only through sin(theta), so wrapping once per period
+    changes nothing in the dynamics, but it keeps theta bounded: a rotating orbit winds
+    2 pi per period, and after 300 periods an unwrapped float32 theta (~2000 rad) would
+    carry only 1e-4 rad of resolution.
+    """
+    wrapped = wrap_angle(y[0])
+    turns = jnp.round((y[0] - wrapped) / (2 * jnp.pi)).astype(jnp.int32)
+    return y.at[0].set(wrapped), turns
+
+
 @eqx.filter_jit
 def _stroboscope(model, y0, transient, samples, solver, steps_per_period):
+    """theta (wrapped), v of shape (*batch, samples), turns (*batch, samples - 1), status."""
     term = diffrax.ODETerm(PhaseTime(model, model.drive_period))
 
     def advance(k, y):
-        return advance_one_period(term, solver, steps_per_period, y, k)
+        return _wrap_turns(advance_one_period(term, solver, steps_per_period, y, k))
 
-    y = jax.lax.fori_loop(0, transient, advance, y0)
+    y, _ = _wrap_turns(y0)
+    y = jax.lax.fori_loop(0, transient, lambda k, y: advance(k, y)[0], y)
 
     def sample(y, k):
-        y_next = advance(k, y)
-        return y_next, y
+        y_next, turns = advance(k, y)
+        return y_next, (y_next, turns)
 
-    _, ys = jax.lax.scan(sample, y, transient + jnp.arange(samples))
-    # ys: (samples, 2, *batch) -> theta, v of shape (*batch, samples)
+    _, (ys, turns) = jax.lax.scan(sample, y, transient + jnp.arange(samples - 1))
+    ys = jnp.concatenate([y[None], ys])  # (samples, 2, *batch)
     theta = jnp.moveaxis(ys[:, 0], 0, -1)
     v = jnp.moveaxis(ys[:, 1], 0, -1)
+    turns = jnp.moveaxis(turns, 0, -1)
     finite = jnp.all(jnp.isfinite(theta) & jnp.isfinite(v), axis=-1)
     status = jnp.where(finite, STATUS_OK, STATUS_NONFINITE)
     theta = jnp.where(finite[..., None], theta, jnp.nan)
     v = jnp.where(finite[..., None], v, jnp.nan)
-    return theta, v, status
+    turns = jnp.where(finite[..., None], turns, 0)
+    return theta, v, turns, status

@@ -15,15 +15,12 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+from diffrax._term import WrapTerm as _WrapTerm  # how diffeqsolve hands terms to a solver
 from jaxtyping import Array, Float, PyTree
 
 __all__ = ["PhaseTime", "advance_one_period", "DEFAULT_SOLVER", "DEFAULT_STEPS_PER_PERIOD"]
 
-# Dopri8 with 32 steps per drive period: error 7e-10 at t = 200 on the paper's problem
-# (A in [1.30, 1.40]) against DOP853 at rtol 1e-13, 600x smaller than scipy odeint's
-# defaults (4e-7), for the same number of vector-field evaluations as Tsit5 at 64 steps
-# (error 2e-7). Measured by benchmarks/solver_choice.py.
-DEFAULT_SOLVER = diffrax.Dopri8()
+# Steps per drive period of the default solver (see DEFAULT_SOLVER below).
 DEFAULT_STEPS_PER_PERIOD = 32
 
 
@@ -59,17 +56,23 @@ def advance_one_period(
 
     **Arguments:**
 
-    - `term`: a diffrax term whose time is tau (see `PhaseTime`).
+    - `term`: a diffrax term whose time is tau and which is 1-periodic in tau, as every
+      `PhaseTime` term is (autonomous terms are too).
     - `solver`: any explicit diffrax solver, e.g. `diffrax.Dopri8()`.
     - `steps_per_period`: the fixed number of steps in one drive period.
     - `y`: the state at tau = period_index.
-    - `period_index`: integer-valued scalar.
+    - `period_index`: integer-valued scalar, which period this is. By periodicity the
+      arithmetic does not depend on it (see the comment in the body).
 
     **Returns:** the state at tau = period_index + 1. The last step ends on the integer
     exactly, so repeated calls accumulate no drift in the stroboscopic phase.
     """
-    # Time in the state's own precision, so that float32 runs stay float32 throughout.
-    tau0 = jnp.asarray(period_index, jnp.result_type(*jax.tree_util.tree_leaves(y)))
+    # A PhaseTime term is 1-periodic in tau, so every period is integrated over the local
+    # time [0, 1]: k + j h would lose the phase in float32 (resolution 5e-4 periods at
+    # k = 5000, i.e. 3e-3 rad of drive phase), whereas j h is exact in any precision.
+    # Time is in the state's own precision, so float32 runs stay float32 throughout.
+    del period_index
+    tau0 = jnp.zeros((), jnp.result_type(*jax.tree_util.tree_leaves(y)))
     h = 1.0 / steps_per_period
     tableau = _explicit_tableau(solver)
     if tableau is not None:
@@ -119,23 +122,18 @@ def _advance_unrolled(term, tableau, steps_per_period, y, tau0, args):
     # are not evaluated.
     last = max(i for i, b in enumerate(b_sol) if b != 0.0)
 
-    def combine(y, weights, ks, scale):
-        terms = [(scale * w, k) for w, k in zip(weights, ks) if w != 0.0]
-        return jax.tree_util.tree_map(
-            lambda y_leaf, *k_leaves: _axpy_sum(y_leaf, [(w, k) for (w, _), k in
-                                                         zip(terms, k_leaves)]),
-            y, *[k for _, k in terms],
-        )
-
     def step(j, y):
         t = tau0 + j * h
         # The last step ends on the integer exactly: no drift of the stroboscopic phase.
         h_j = jnp.where(j + 1 == steps_per_period, tau0 + 1.0 - t, h)
-        ks = [term.vf(t, y, args)]
+        def k_of(vf):  # k = h f, the stage's increment
+            return jax.tree_util.tree_map(lambda leaf: h_j.astype(leaf.dtype) * leaf, vf)
+
+        ks = [k_of(term.vf(t, y, args))]
         for i in range(1, last + 1):
-            y_i = combine(y, a_lower[i - 1], ks, h_j)
-            ks.append(term.vf(t + c[i] * h_j, y_i, args))
-        return combine(y, b_sol, ks, h_j)
+            y_i = _combine(y, a_lower[i - 1], ks)
+            ks.append(k_of(term.vf(t + c[i] * h_j, y_i, args)))
+        return _combine(y, b_sol, ks)
 
     return jax.lax.fori_loop(0, steps_per_period, step, y)
 
@@ -145,3 +143,56 @@ def _axpy_sum(y, weighted):
     for w, k in weighted:
         out = out + jnp.asarray(w, k.dtype) * k
     return out
+
+
+class _UnrolledDopri8(diffrax.Dopri8):
+    """`diffrax.Dopri8` with its step written out stage by stage (see the note above).
+
+    Same tableau, same error estimate, same dense output and FSAL state as diffrax's
+    step, so it works inside `diffeqsolve` with any step-size controller and `SaveAt`;
+    terms other than a plain ODE term fall back to diffrax's generic step.
+    """
+
+    def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
+        inner = terms.term if isinstance(terms, _WrapTerm) else terms
+        if not isinstance(inner, diffrax.ODETerm) or solver_state is None:
+            return super().step(terms, t0, t1, y0, args, solver_state, made_jump)
+        a_lower, b_sol, c = _explicit_tableau(self)
+        b_error = tuple(float(x) for x in self.tableau.b_error)
+        first_step, f0 = solver_state
+        f0 = jax.lax.cond(first_step | made_jump, lambda: terms.vf(t0, y0, args), lambda: f0)
+        control = terms.contr(t0, t1)
+        dt = t1 - t0
+
+        def k_of(vf):
+            return terms.prod(vf, control)
+
+        ks = [k_of(f0)]
+        for i in range(1, len(a_lower)):
+            y_i = _combine(y0, a_lower[i - 1], ks)
+            ks.append(k_of(terms.vf(t0 + c[i] * dt, y_i, args)))
+        y1 = _combine(y0, b_sol, ks)
+        # First same as last: the final stage is the vector field at (t1, y1).
+        f1 = terms.vf(t1, y1, args)
+        ks.append(k_of(f1))
+        zero = jax.tree_util.tree_map(jnp.zeros_like, y0)
+        y_error = _combine(zero, b_error, ks)
+        k = jax.tree_util.tree_map(lambda *leaves: jnp.stack(leaves), *ks)
+        dense_info = dict(y0=y0, y1=y1, k=k)
+        return y1, y_error, dense_info, (jnp.array(False), f1), diffrax.RESULTS.successful
+
+
+def _combine(y, weights, ks):
+    """y + sum_j weights[j] ks[j], zero weights skipped, leaf by leaf."""
+    used = [(w, k) for w, k in zip(weights, ks) if w != 0.0]
+    return jax.tree_util.tree_map(
+        lambda y_leaf, *k_leaves: _axpy_sum(y_leaf, list(zip([w for w, _ in used], k_leaves))),
+        y, *[k for _, k in used],
+    )
+
+
+# Dopri8 with 32 steps per drive period: error 7e-10 at t = 200 on the paper's problem
+# (A in [1.30, 1.40]) against DOP853 at rtol 1e-13, 600x smaller than scipy odeint's
+# defaults (4e-7), for the same number of vector-field evaluations as Tsit5 at 64 steps
+# (error 2e-7). Measured by benchmarks/solver_choice.py.
+DEFAULT_SOLVER = _UnrolledDopri8()

@@ -28,10 +28,10 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float, Int
 
+from ._lyapunov import recentre_shift
 from ._models import cast_model
 from ._precision import resolve_dtype
 from ._solve import batched_initial_state
-from ._lyapunov import recentre_shift
 from ._status import STATUS_NONFINITE, STATUS_OK
 from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD, PhaseTime, advance_one_period
 

@@ -12,6 +12,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 
 import numpy as np
@@ -86,6 +87,9 @@ _HELP = {
 
 def add_parameter_flags(parser: argparse.ArgumentParser, names=tuple(PAPER_VALUES)) -> None:
     """The pendulum's parameter and initial-state flags, with the paper's defaults."""
+    # `--theta0 -3.14:3.14:400`: argparse takes a word that starts with "-" for an option
+    # unless it looks like a negative number; make negative ranges and lists look so.
+    parser._negative_number_matcher = re.compile(r"^-(\d|\.\d)[\d.eE+\-:,]*$")
     group = parser.add_argument_group("parameters (a number, START:STOP:NUM, or a comma list)")
     for name in names:
         group.add_argument(f"--{name}", action=_OrderedValues, default=None, metavar="V",

@@ -4,8 +4,15 @@ import sys
 
 import numpy as np
 
-from ._common import (UsageError, add_output_flags, add_parameter_flags, check_writable,
-                      grid_from_args, positive_int, print_json)
+from ._common import (
+    UsageError,
+    add_output_flags,
+    add_parameter_flags,
+    check_writable,
+    grid_from_args,
+    positive_int,
+    print_json,
+)
 
 METHODS = ("tangent", "two-trajectory", "paper")
 
@@ -31,11 +38,15 @@ def add_parser(subparsers):
                         default=32, help="fixed Dopri8 steps per drive period (default 32)")
     parser.add_argument("--d0", type=float, default=1e-9,
                         help="two-trajectory separation, norm of (rad, rad/s) (default 1e-9)")
+    parser.add_argument("--t1", type=float, default=200.0,
+                        help="--method paper only: end of the pair's integration and of the "
+                        "fit window, s (default 200, the paper's); --periods and "
+                        "--transient do not apply to it")
     add_output_flags(parser, out_help="npz file for a grid (default: print a table)")
     parser.set_defaults(func=run)
 
 
-def compute(grid, *, method, periods, transient, steps_per_period, d0, precision):
+def compute(grid, *, method, periods, transient, steps_per_period, d0, precision, t1=200.0):
     """lambda_max (*grid), spectrum (*grid, 2) or None, status (*grid)."""
     model, y0 = grid.model_and_state()
     shape = grid.shape
@@ -55,20 +66,21 @@ def compute(grid, *, method, periods, transient, steps_per_period, d0, precision
                                          steps_per_period=steps_per_period, precision=precision)
         return (np.asarray(result.lambda_max).reshape(shape), None,
                 np.asarray(result.status).reshape(shape))
-    try:
-        from .._lyapunov_paper import paper_lyapunov
-    except ImportError:
-        raise UsageError("--method paper needs jaxpend._lyapunov_paper, which is not "
-                         "installed in this build; allowed: tangent, two-trajectory") from None
-    from .._lyapunov import paper_method_lambda
+    from .._lyapunov_paper import paper_lyapunov
 
-    lam = paper_method_lambda(paper_lyapunov, model, y0, periods=periods, precision=precision)
-    lam = np.asarray(lam).reshape(shape)
-    return lam, None, np.where(np.isfinite(lam), 0, 1).astype(np.int32)
+    # The paper's method has no transient and no periods: one pair from t = 0 to t1 s,
+    # a straight line through log|dtheta| on all of [0, t1].
+    if not (np.isfinite(t1) and t1 > 0):
+        raise UsageError(f"--t1 must be finite and > 0, got {t1}")
+    result = paper_lyapunov(model, y0, t1=t1, precision=precision)
+    lam = np.asarray(result.slope).reshape(shape)
+    status = np.where(np.isfinite(lam), 0, 1).astype(np.int32)
+    return lam, None, status
 
 
 def run(args) -> int:
     import jaxpend  # noqa: F401  (x64 switch)
+
     from .._io import save_npz_atomic
     from .._status import STATUS_OK
 
@@ -80,6 +92,7 @@ def run(args) -> int:
     lam, spectrum, status = compute(
         grid, method=args.method, periods=args.periods, transient=args.transient,
         steps_per_period=args.steps_per_period, d0=args.d0, precision=args.precision,
+        t1=args.t1,
     )
     parameters = {**grid.fixed, **{name: values for name, values in grid.axes.items()}}
     failed = int(np.sum(status != STATUS_OK))
@@ -96,13 +109,17 @@ def run(args) -> int:
         arrays.update({name: np.asarray(value) for name, value in grid.fixed.items()})
         save_npz_atomic(args.out, arrays)
     if args.json:
-        summary = {"method": args.method, "periods": args.periods, "transient": args.transient,
+        paper = args.method == "paper"
+        summary = {"method": args.method, "periods": None if paper else args.periods,
+                   "transient": None if paper else args.transient,
                    "precision": args.precision, "parameters": parameters,
                    "lambda_max": lam.item() if lam.ndim == 0 else lam,
                    "grid_shape": list(grid.shape), "failed": failed}
         if spectrum is not None:
             summary["spectrum"] = spectrum
             summary["spectrum_sum"] = spectrum.sum(axis=-1)
+        if paper:
+            summary["t1"] = args.t1
         if args.out is not None:
             summary["out"] = args.out
         print_json(summary)

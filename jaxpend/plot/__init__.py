@@ -1,0 +1,1 @@
+"""Figures for jaxpend's results (matplotlib, Agg backend)."""

@@ -1,0 +1,99 @@
+"""Categorical maps: the period over a parameter plane, and basins of attraction."""
+
+import numpy as np
+
+from ._orbit_diagram import AXIS_LABELS, _pyplot
+
+__all__ = ["plot_period_map", "plot_basins"]
+
+
+def _edges(values):
+    values = np.asarray(values, dtype=float)
+    if values.size == 1:
+        return np.array([values[0] - 0.5, values[0] + 0.5])
+    middle = 0.5 * (values[1:] + values[:-1])
+    return np.concatenate([[2 * values[0] - middle[0]], middle, [2 * values[-1] - middle[-1]]])
+
+
+def _categorical(ax, x, y, codes, names, colours, *, title):
+    """pcolormesh of integer category codes (shape (len x, len y)) with a legend."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+
+    cmap = ListedColormap(colours)
+    norm = BoundaryNorm(np.arange(len(colours) + 1) - 0.5, len(colours))
+    ax.pcolormesh(_edges(x), _edges(y), codes.T, cmap=cmap, norm=norm, shading="flat",
+                  rasterized=True)
+    present = np.unique(codes)
+    handles = [Patch(color=colours[k], label=names[k]) for k in present]
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+              borderaxespad=0.0)
+    ax.set_title(title, fontsize=9)
+
+
+def plot_period_map(result, path: str) -> None:
+    """Two panels over the plane of `result`'s two axes (first axis horizontal): the
+    detected period (categorical; 'none' for chaotic, quasi-periodic or unsettled, '>8'
+    grouped), and the motion (oscillating, rotating with each winding sign, none)."""
+    if len(result.axes) != 2:
+        raise ValueError(f"plot_period_map needs two axes, got {list(result.axes)}")
+    plt = _pyplot()
+    (x_name, x), (y_name, y) = result.axes.items()
+    period = np.asarray(result.period)
+    classes = [0, 1, 2, 3, 4, 5, 6, 8]  # then 'other'
+    codes = np.full(period.shape, len(classes))
+    for k, p in enumerate(classes):
+        codes[period == p] = k
+    names = ["none"] + [f"P{p}" for p in classes[1:]] + ["other P"]
+    colours = ["#202020", "#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860",
+               "#da8bc3", "#ccb974"]
+    winding = np.asarray(result.winding)
+    motion = np.where(period == 0, 0, np.where(winding == 0, 1, np.where(winding > 0, 2, 3)))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), dpi=120)
+    _categorical(axes[0], x, y, codes, names, colours, title="detected period")
+    _categorical(axes[1], x, y, motion,
+                 ["none (no period)", "oscillating", "rotating, winding > 0",
+                  "rotating, winding < 0"], ["#202020", "#8da0cb", "#fc8d62", "#66c2a5"],
+                 title="rotation")
+    for ax in axes:
+        ax.set_xlabel(AXIS_LABELS.get(x_name, x_name))
+        ax.set_ylabel(AXIS_LABELS.get(y_name, y_name))
+    fig.suptitle(f"period map: {result.samples} samples after {result.transient} drive periods",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_basins(result, path: str, *, max_labels: int = 9) -> None:
+    """The basins of `result` (a `Basins`) over (theta0, v0), one colour per attractor
+    (the largest `max_labels`; smaller ones grouped), black where none was found."""
+    plt = _pyplot()
+    orbits = result.orbits
+    names = list(orbits.axes)
+    labels = np.asarray(result.labels)
+    if names[0] != "theta0":
+        labels = labels.T
+    theta0, v0 = orbits.axes["theta0"], orbits.axes["v0"]
+    k = len(result.attractor_period)
+    shown = min(k, max_labels)
+    codes = np.where(labels > shown, shown + 1, labels)
+    palette = ["#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860", "#da8bc3",
+               "#ccb974", "#64b5cd"]
+    colours = ["#202020"] + palette[:shown] + ["#bbbbbb"]
+    legend = ["no periodic attractor"]
+    for i in range(shown):
+        w = int(result.attractor_winding[i])
+        legend.append(f"P{int(result.attractor_period[i])}, "
+                      + ("oscillating" if w == 0 else f"winding {w:+d}")
+                      + f" ({100 * result.attractor_count[i] / labels.size:.0f}%)")
+    legend.append("other attractors")
+    fig, ax = plt.subplots(figsize=(7.8, 5.2), dpi=120)
+    fixed = ", ".join(f"{n}={v:g}" for n, v in orbits.fixed.items())
+    _categorical(ax, theta0, v0, codes, legend, colours,
+                 title=f"basins of attraction ({fixed})")
+    ax.set_xlabel(AXIS_LABELS["theta0"])
+    ax.set_ylabel(AXIS_LABELS["v0"])
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -1,0 +1,299 @@
+"""Lyapunov exponents: linear systems exactly, the trace identity, scipy DOP853 on the
+variational equations, and the tangent-space vs renormalised two-trajectory cross-check."""
+
+import json
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import jaxpend
+from jaxpend._lyapunov import LyapunovMapKernel, gram_schmidt, initial_tangents, tangent_lyapunov
+from jaxpend._two_trajectory import two_trajectory_lyapunov
+from jaxpend.cli import main
+
+
+class DrivenLinear(eqx.Module):
+    """y' = M y + (0, A sin(omega t)): a linear system with a drive, any 2x2 matrix M.
+
+    The drive does not enter the variational equation, so the exponents are the real
+    parts of M's eigenvalues, whatever the state does.
+    """
+
+    matrix: tuple = eqx.field(static=True)  # ((m00, m01), (m10, m11)): not a batch axis
+    A: float = 0.3
+    omega: float = 1.0
+
+    def __call__(self, t, y, args=None):
+        m = np.asarray(self.matrix)
+        drive = self.A * jnp.sin(self.omega * t)
+        return jnp.stack([float(m[0, 0]) * y[0] + float(m[0, 1]) * y[1],
+                          float(m[1, 0]) * y[0] + float(m[1, 1]) * y[1] + drive])
+
+    @property
+    def drive_period(self):
+        return 2 * jnp.pi / self.omega
+
+
+# One short configuration shared by the fast tests. Compiling dominates their time, so
+# they share shapes and static options; transient=0 leaves out the state-only loop.
+SHORT = {"periods": 60, "transient": 0}
+
+
+def _matrix(m):
+    return tuple(tuple(float(x) for x in row) for row in m)
+
+
+def test_damped_linear_oscillator_both_exponents_are_minus_half_beta():
+    k, beta = 1.0, 0.2  # underdamped: beta^2 / 4 < k
+    matrix = np.array([[0.0, 1.0], [-k, -beta]])
+    result = tangent_lyapunov(DrivenLinear(_matrix(matrix)), **SHORT)
+    t = SHORT["periods"] * 2 * np.pi
+    # The propagator is V diag(exp(mu t)) V^-1 with |exp(mu t)| = exp(-beta t / 2), so its
+    # singular values lie in exp(-beta t / 2) [1 / cond V, cond V]: after time t each
+    # finite-time exponent is within log(cond V) / t of -beta / 2 (a bound, not a fit).
+    bound = np.log(np.linalg.cond(np.linalg.eig(matrix)[1])) / t
+    np.testing.assert_allclose(result.exponents, -beta / 2, atol=bound + 1e-12)
+    # The trace identity holds to rounding: lambda_1 + lambda_2 = trace M = -beta.
+    np.testing.assert_allclose(float(result.exponents.sum()), -beta, atol=1e-12)
+
+
+def test_diagonal_linear_system_exponents_are_its_eigenvalues_sorted():
+    a = (-0.4, 0.05)  # deliberately not in descending order
+    result = tangent_lyapunov(DrivenLinear(_matrix(np.diag(a))), **SHORT)
+    t = SHORT["periods"] * 2 * np.pi
+    # Gram-Schmidt's first vector w(t) = (c1 e^{a1 t}, c2 e^{a2 t}) has norm within a
+    # factor 1/|c2| of |c2| e^{a2 t}, c2 its initial component along the growing axis:
+    # lambda_1 is within 2 |log |c2|| / t of 0.05 (and lambda_2 = trace - lambda_1).
+    c2 = float(initial_tangents(2, 2, (), jnp.float64)[0, 1])
+    bound = 2 * abs(np.log(abs(c2))) / t
+    np.testing.assert_allclose(result.exponents, [0.05, -0.4], atol=bound)
+    np.testing.assert_allclose(float(result.exponents.sum()), sum(a), atol=1e-12)
+
+
+BATCH = {"A": (1.35, 1.5, 1.2, 1.5), "beta": (0.5, 0.5, 0.3, 0.7)}
+
+
+def _batch(**replace):
+    values = {**BATCH, **replace}
+    return jaxpend.DampedDrivenPendulum(A=jnp.asarray(values["A"]),
+                                        beta=jnp.asarray(values["beta"]))
+
+
+@pytest.fixture(scope="module")
+def pendulum_batch():
+    return tangent_lyapunov(_batch(), history=True, samples=4, **SHORT)
+
+
+def test_pendulum_spectrum_sums_to_minus_beta_for_a_batch(pendulum_batch):
+    result = pendulum_batch
+    # trace J = -beta at every point: the sum of the logs of the Gram-Schmidt stretches
+    # is log|det| of the integrated propagator, whose error is Dopri8's truncation on
+    # the volume (measured 1e-11 over 400 periods) plus one rounding per period.
+    np.testing.assert_allclose(np.asarray(result.exponents.sum(-1)),
+                               -np.asarray(BATCH["beta"]), atol=1e-9)
+    assert np.all(np.diff(np.asarray(result.exponents), axis=-1) <= 0)
+    np.testing.assert_array_equal(np.asarray(result.status), 0)
+
+
+def test_history_ends_on_the_result(pendulum_batch):
+    result = pendulum_batch
+    assert result.history.shape == (4, SHORT["periods"], 2)
+    assert result.theta.shape == (4, 4) and result.v.shape == (4, 4)
+    # The last running estimate is the result (history is in Gram-Schmidt order).
+    np.testing.assert_allclose(np.sort(np.asarray(result.history[:, -1]), axis=-1)[:, ::-1],
+                               np.asarray(result.exponents), rtol=1e-14)
+
+
+def test_members_are_independent_of_their_batch_mates(pendulum_batch):
+    # Same shapes and options as the fixture (no recompile), different batch-mates.
+    other = tangent_lyapunov(_batch(A=(1.1, 1.5, 1.4, 1.3), beta=(0.4, 0.5, 0.5, 0.2)),
+                             history=True, samples=4, **SHORT)
+    # Member 1 (A = 1.5, beta = 0.5) does the same arithmetic whatever its batch-mates.
+    np.testing.assert_array_equal(np.asarray(other.exponents[1]),
+                                  np.asarray(pendulum_batch.exponents[1]))
+
+
+def test_usable_inside_jit(pendulum_batch):
+    @jax.jit
+    def lam(A, beta):
+        model = jaxpend.DampedDrivenPendulum(A=A, beta=beta)
+        return tangent_lyapunov(model, history=True, samples=4, **SHORT).exponents
+
+    inside = lam(jnp.asarray(BATCH["A"]), jnp.asarray(BATCH["beta"]))
+    # The same computation traced inside an outer jit: rounding-level differences at
+    # most (fusion may differ), which 60 periods of chaos amplify to far below 1e-8.
+    np.testing.assert_allclose(inside, pendulum_batch.exponents, atol=1e-8)
+
+
+def test_gram_schmidt_is_orthonormal_and_reconstructs():
+    w = np.random.default_rng(0).normal(size=(2, 2, 5))
+    w[1] = w[0] + 1e-6 * w[1]  # nearly parallel: the re-orthogonalised case
+    q, r = (np.asarray(x) for x in gram_schmidt(jnp.asarray(w)))
+    gram = np.einsum("inb,jnb->ijb", q, q)
+    np.testing.assert_allclose(gram, np.broadcast_to(np.eye(2)[..., None], gram.shape),
+                               atol=1e-14)
+    # |det W| = r1 r2, the volume the exponents sum over (cancellation in det: 1e-10).
+    det = w[0, 0] * w[1, 1] - w[0, 1] * w[1, 0]
+    np.testing.assert_allclose(r[0] * r[1], jnp.abs(det), rtol=1e-8)
+
+
+def _variational_dop853(A, omega, *, transient, periods, beta=0.5):
+    """scipy DOP853 (rtol = atol = 1e-12) on (theta, v, w1, w2), Gram-Schmidt per period,
+    starting from jaxpend's initial tangent frame so that finite-time values compare."""
+
+    def state(t, y):
+        return [y[1], -np.sin(y[0]) - beta * y[1] + A * np.sin(omega * t)]
+
+    def full(t, y):
+        c = -np.cos(y[0])
+        return [*state(t, y[:2]), y[3], c * y[2] - beta * y[3], y[5], c * y[4] - beta * y[5]]
+
+    T = 2 * np.pi / omega
+    y = np.array([0.5, 0.0])
+    if transient:
+        y = solve_ivp(state, (0, transient * T), y, method="DOP853", rtol=1e-12,
+                      atol=1e-12).y[:, -1]
+    frame = np.asarray(initial_tangents(2, 2, (), jnp.float64))
+    s = np.concatenate([y, frame[0], frame[1]])
+    logs = np.zeros(2)
+    for k in range(transient, transient + periods):
+        s = solve_ivp(full, (k * T, (k + 1) * T), s, method="DOP853", rtol=1e-12,
+                      atol=1e-12).y[:, -1]
+        w1, w2 = s[2:4], s[4:6]
+        r1 = np.linalg.norm(w1)
+        w1 = w1 / r1
+        w2 = w2 - (w1 @ w2) * w1
+        r2 = np.linalg.norm(w2)
+        s = np.concatenate([s[:2], w1, w2 / r2])
+        logs += np.log([r1, r2])
+    return logs / (periods * T)
+
+
+def test_agrees_with_dop853_on_the_variational_equations():
+    A, omega = (1.5, 1.35, 1.2), (2 / 3, 2 / 3, 0.85)
+    periods = 6
+    model = jaxpend.DampedDrivenPendulum(A=jnp.asarray(A), omega=jnp.asarray(omega))
+    result = tangent_lyapunov(model, periods=periods, transient=0, history=True)
+    for i in range(3):
+        expected = _variational_dop853(A[i], omega[i], transient=0, periods=periods)
+        got = np.asarray(result.history[i, -1])  # Gram-Schmidt order, as the reference
+        # Same trajectory and same initial frame: the finite-time exponents differ only
+        # by the two integrations' errors (~1e-10 per period each) as the chaos grows
+        # them: measured 5e-10 after 6 periods. (At 8 periods the A = 1.5 orbit has
+        # passed near the upright position and the difference jumps to 3e-7, shrinking
+        # to < 1e-8 at 64 steps per period: it is jaxpend's truncation, amplified.)
+        np.testing.assert_allclose(got, expected, atol=1e-8)
+
+
+@pytest.mark.parametrize("kwargs,name", [
+    ({"periods": 0}, "periods"), ({"transient": -1}, "transient"), ({"k": 3}, "k must"),
+    ({"periods": 10, "renormalize_every": 3}, "renormalize_every"),
+    ({"periods": 10, "samples": 11}, "samples"), ({"precision": "float16"}, "precision"),
+])
+def test_bad_arguments_raise_value_error_naming_them(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        tangent_lyapunov(jaxpend.DampedDrivenPendulum(), **kwargs)
+
+
+@pytest.mark.parametrize("kwargs", [{"d0": -1.0}, {"d0": 1e-9, "d0_lower": 1e-8},
+                                    {"periods": 0}])
+def test_two_trajectory_bad_arguments(kwargs):
+    with pytest.raises(ValueError, match="d0|periods"):
+        two_trajectory_lyapunov(jaxpend.DampedDrivenPendulum(), **kwargs)
+
+
+# Regular and chaotic points: period 1 with complex multipliers (lambda = -beta/2),
+# period 1 with real ones, period 2, period 4, and chaotic points at three omega (from
+# the 25 x 25 map in docs/lyapunov.md). The first chaotic one is the paper's A = 1.5.
+CROSS_A = (1.5, 1.35, 1.0, 1.45, 1.47, 1.2, 1.175)
+CROSS_OMEGA = (2 / 3, 2 / 3, 2 / 3, 2 / 3, 2 / 3, 0.7, 0.65)
+
+
+@pytest.fixture(scope="module")
+def cross_check():
+    model = jaxpend.DampedDrivenPendulum(A=jnp.asarray(CROSS_A), omega=jnp.asarray(CROSS_OMEGA))
+    tangent = tangent_lyapunov(model, periods=1000, transient=0).lambda_max
+    pair = two_trajectory_lyapunov(model, periods=1000, transient=0).lambda_max
+    return np.asarray(tangent), np.asarray(pair)
+
+
+@pytest.mark.slow
+def test_tangent_matches_renormalised_pair_on_the_papers_chaotic_case(cross_check):
+    tangent, pair = (x[0] for x in cross_check)
+    # Two estimators of the same limit, each with a finite-time spread of a few percent
+    # at 1000 periods (measured: 0.1129 vs 0.1140 at 2000); the issue asks for 10%.
+    assert tangent > 0.05
+    assert abs(tangent - pair) < 0.1 * abs(tangent), (tangent, pair)
+
+
+@pytest.mark.slow
+def test_tangent_and_pair_agree_on_regular_and_chaotic_points(cross_check):
+    tangent, pair = cross_check
+    clear = np.abs(tangent) > 0.01  # |lambda| well above the finite-time spread (~1e-3)
+    assert clear.sum() >= 5
+    np.testing.assert_array_equal(np.sign(tangent[clear]), np.sign(pair[clear]))
+    chaotic = tangent > 0.01
+    assert chaotic.sum() >= 2, tangent
+    np.testing.assert_allclose(pair[chaotic], tangent[chaotic], rtol=0.1)
+
+
+def test_map_kernel_is_hashable_by_value():
+    # run_sweep shares one compile between equal kernels.
+    assert LyapunovMapKernel(periods=60) == LyapunovMapKernel(periods=60)
+    assert hash(LyapunovMapKernel(periods=60)) == hash(LyapunovMapKernel(periods=60))
+    with pytest.raises(ValueError, match="samples"):
+        LyapunovMapKernel(periods=10, samples=20)
+
+
+def test_cli_json_single_point(capsys):
+    assert main(["lyapunov", "--A", "1.35", "--periods", "60", "--transient", "0",
+                 "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["method"] == "tangent" and summary["periods"] == 60
+    assert summary["parameters"]["A"] == 1.35
+    assert abs(sum(summary["spectrum"]) + 0.5) < 1e-9  # trace identity, as above
+    assert summary["lambda_max"] == summary["spectrum"][0]
+
+
+def test_cli_range_writes_npz(tmp_path, capsys):
+    out = tmp_path / "l.npz"
+    assert main(["lyapunov", "--A", "1.35,1.5", "--periods", "60", "--transient", "0",
+                 "--method", "two-trajectory", "--out", str(out)]) == 0
+    data = np.load(out)
+    assert data["lambda_max"].shape == (2,)
+    np.testing.assert_array_equal(data["A"], [1.35, 1.5])
+    assert str(data["method"]) == "two-trajectory"
+
+
+@pytest.mark.parametrize("argv", [["lyapunov", "--method", "bogus"],
+                                  ["lyapunov", "--periods", "0"],
+                                  ["lyapunov", "--d0", "1", "--method", "two-trajectory"],
+                                  ["lyapunov-map", "--A", "1:2:2", "--plot", "x.png"]])
+def test_cli_bad_input_exits_2(argv, capsys):
+    try:
+        code = main(argv)
+    except SystemExit as exit_:  # argparse's own errors
+        code = exit_.code
+    assert code == 2
+    assert capsys.readouterr().err.strip().count("\n") == 0
+
+
+def test_cli_map_npz_and_plot(tmp_path, capsys):
+    out, png = tmp_path / "m.npz", tmp_path / "m.png"
+    # omega = 2/3: A = 1.35 has period 1 and A = 1.45 period 2 (the paper's figures 7, 8).
+    assert main(["lyapunov-map", "--omega", f"{2 / 3!r},0.7", "--A", "1.35,1.45,1.5",
+                 "--periods", "300", "--transient", "0", "--quiet", "--out", str(out),
+                 "--plot", str(png)]) == 0
+    data = np.load(out)
+    # Keys and the documented layout (len A, len omega) even with --omega given first.
+    for key in ("A", "omega", "lambda_max", "lambda_2", "period"):
+        assert key in data
+    assert data["lambda_max"].shape == (3, 2) and data["period"].shape == (3, 2)
+    # The period from the same pass (last 128 of 300 periods; settled by then).
+    np.testing.assert_array_equal(data["period"][:2, 0], [1, 2])
+    np.testing.assert_allclose(data["lambda_max"] + data["lambda_2"], -0.5, atol=1e-9)
+    assert png.stat().st_size > 10_000

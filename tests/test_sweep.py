@@ -1,0 +1,212 @@
+"""The sweep engine: chunk-size and device-count invariance, memory bounds, failure
+isolation, progress, checkpoints and a real kill-and-resume.
+
+Every sweep here uses one small configuration (transient 200, samples 64) on A in
+[1.40, 1.48], which spans P1, P2 and P4 of the paper's cascade, so the compiled kernel
+is shared between tests. A transient of 200 periods settles these orbits except within
+~1e-3 in A of a doubling (the border points allowed to differ).
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import types
+
+import numpy as np
+import pytest
+
+from jaxpend._grid import Grid
+from jaxpend._orbit import OrbitKernel, sweep_orbits
+from jaxpend._status import STATUS_NONFINITE, STATUS_OK
+from jaxpend._sweep import plan_chunk_size, result_bytes, run_sweep
+from jaxpend.cli import main
+
+SETTINGS = dict(transient=200, samples=64)
+A_VALUES = np.linspace(1.40, 1.48, 16)
+# Periodic members are independent of their batch-mates, so they must agree to well
+# below the period tolerance; the issue's bound is 1e-8 (the integration error itself
+# is ~1e-9).
+PERIODIC_ATOL = 1e-8
+# "Apart from at most a few points on the border of chaos."
+MAX_BORDER_DIFFERENCES = 2
+
+
+def _subprocess_env(devices: int) -> dict:
+    env = dict(os.environ, JAX_PLATFORMS="cpu",
+               XLA_FLAGS=f"--xla_force_host_platform_device_count={devices}")
+    env.pop("PYTEST_CURRENT_TEST", None)
+    return env
+
+
+def _assert_same_results(a_theta, a_v, a_period, b_theta, b_v, b_period):
+    differ = a_period != b_period
+    assert differ.sum() <= MAX_BORDER_DIFFERENCES, (a_period, b_period)
+    periodic = (a_period > 0) & ~differ
+    assert periodic.sum() >= len(a_period) - MAX_BORDER_DIFFERENCES - 3
+    np.testing.assert_allclose(b_theta[periodic], a_theta[periodic], rtol=0, atol=PERIODIC_ATOL)
+    np.testing.assert_allclose(b_v[periodic], a_v[periodic], rtol=0, atol=PERIODIC_ATOL)
+
+
+@pytest.fixture(scope="module")
+def reference():
+    """One chunk of 16: the reference for the invariance tests."""
+    return sweep_orbits(Grid({"A": A_VALUES}), chunk_size=16, **SETTINGS)
+
+
+def test_reference_resolves_the_cascade(reference):
+    # The paper: A = 1.45 period 2, A = 1.47 period 4 (figures 8, 9); P1 below ~1.424.
+    assert reference.period[0] == 1 and reference.period[A_VALUES.searchsorted(1.45)] == 2
+    assert reference.period[A_VALUES.searchsorted(1.47)] == 4
+    assert np.all(reference.status == STATUS_OK)
+
+
+def test_chunk_size_invariance(reference):
+    # The first 12 points in chunks of 8: a full chunk and one padded from 4 to 8.
+    other = sweep_orbits(Grid({"A": A_VALUES[:12]}), chunk_size=8, **SETTINGS)
+    _assert_same_results(reference.theta[:12], reference.v[:12], reference.period[:12],
+                         other.theta, other.v, other.period)
+
+
+def test_device_count_invariance(reference, tmp_path):
+    out = tmp_path / "four.npz"
+    command = [sys.executable, "-m", "jaxpend", "bifurcation", "--A", "1.40:1.48:16",
+               "--transient", "200", "--samples", "64", "--chunk-size", "8", "--quiet",
+               "--json", "--out", str(out)]
+    done = subprocess.run(command, env=_subprocess_env(4), capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["devices"] == 4
+    with np.load(out) as data:
+        _assert_same_results(reference.theta, reference.v, reference.period,
+                             data["theta"], data["v"], data["period"])
+
+
+def test_result_memory_is_grid_times_samples():
+    base = OrbitKernel(**SETTINGS)
+    per_member = result_bytes(1, base.outputs())
+    # theta and v: 2 x samples float64, plus period, winding, status (int32), rotating
+    # (bool) and the cycle point (2 float64): independent of the transient and the steps.
+    assert per_member == 2 * 64 * 8 + 3 * 4 + 1 + 2 * 8
+    longer = OrbitKernel(transient=5000, samples=64, steps_per_period=256)
+    assert result_bytes(1, longer.outputs()) == per_member
+    doubled = OrbitKernel(transient=200, samples=128)
+    assert result_bytes(1, doubled.outputs()) - per_member == 2 * 64 * 8
+    assert result_bytes(1000, base.outputs()) == 1000 * per_member
+
+
+def test_chunk_size_rounds_to_devices_and_memory():
+    outputs = OrbitKernel(**SETTINGS).outputs()
+    devices = [types.SimpleNamespace(platform="cpu")] * 3  # three host devices
+    # Multiples of 8 members per device, and never more than the grid needs.
+    assert plan_chunk_size(100, outputs, chunk_size=30, devices=devices) == 48
+    assert plan_chunk_size(5, outputs, chunk_size=30, devices=devices) == 24
+    assert plan_chunk_size(10**6, outputs, chunk_size=None, devices=devices) % 24 == 0
+    with pytest.raises(ValueError, match="chunk_size must be an integer >= 1, got 0"):
+        plan_chunk_size(100, outputs, chunk_size=0)
+
+
+def test_oversize_result_is_refused_before_any_work():
+    grid = Grid({"A": np.linspace(0, 1, 10_000_000)})
+    kernel = OrbitKernel(transient=0, samples=100_000)
+    start = time.perf_counter()
+    with pytest.raises(ValueError, match=r"would need 14\.\d TiB .* but only .* available"):
+        run_sweep(grid, kernel, outputs=kernel.outputs())
+    assert time.perf_counter() - start < 5  # refused up front: nothing was compiled
+
+
+def test_oversize_cli_is_one_line_exit_2(tmp_path, capsys):
+    code = main(["bifurcation", "--A", "0:1:10000000", "--samples", "100000", "--quiet",
+                 "--out", str(tmp_path / "x.npz")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "would need" in err and "available" in err
+
+
+def test_failing_member_leaves_the_batch_untouched(reference):
+    # A = 1e300 overflows to inf in the first step: that member must get NaN and a status
+    # code, and every other member must be bit-identical to the clean batch.
+    values = A_VALUES.copy()
+    values[5] = 1e300
+    bad = sweep_orbits(Grid({"A": values}), chunk_size=16, **SETTINGS)
+    assert bad.status[5] == STATUS_NONFINITE and np.all(np.isnan(bad.theta[5]))
+    assert bad.period[5] == 0
+    others = np.arange(16) != 5
+    assert np.all(bad.status[others] == STATUS_OK)
+    np.testing.assert_array_equal(bad.theta[others], reference.theta[others])
+    np.testing.assert_array_equal(bad.period[others], reference.period[others])
+
+
+def test_progress_lines_without_a_tty(capsys):
+    sweep_orbits(Grid({"A": A_VALUES}), chunk_size=16, quiet=False, desc="probe", **SETTINGS)
+    assert "probe: 16/16 points (100%)" in capsys.readouterr().err
+    sweep_orbits(Grid({"A": A_VALUES}), chunk_size=16, quiet=True, desc="probe", **SETTINGS)
+    assert capsys.readouterr().err == ""
+
+
+def test_checkpoint_refuses_overwrite_and_other_parameters(reference, tmp_path):
+    directory = str(tmp_path / "ckpt")
+    first = sweep_orbits(Grid({"A": A_VALUES}), chunk_size=16, checkpoint=directory,
+                         **SETTINGS)
+    np.testing.assert_array_equal(first.theta, reference.theta)
+    assert sorted(os.listdir(directory)) == ["chunk-000000.npz", "manifest.json"]
+    with pytest.raises(ValueError, match="holds an unfinished sweep; pass resume=True"):
+        sweep_orbits(Grid({"A": A_VALUES}), chunk_size=16, checkpoint=directory, **SETTINGS)
+    with pytest.raises(ValueError, match=r"different parameters \(differing: kernel\)"):
+        sweep_orbits(Grid({"A": A_VALUES}), chunk_size=16, checkpoint=directory,
+                     resume=True, transient=201, samples=64)
+    with pytest.raises(ValueError, match=r"different parameters \(differing: grid\)"):
+        sweep_orbits(Grid({"A": A_VALUES + 1e-3}), chunk_size=16, checkpoint=directory,
+                     resume=True, **SETTINGS)
+    # Resuming a finished checkpoint computes nothing and returns the same bits.
+    again = sweep_orbits(Grid({"A": A_VALUES}), checkpoint=directory, resume=True, **SETTINGS)
+    np.testing.assert_array_equal(again.theta, reference.theta)
+
+
+def test_killed_sweep_resumes_bit_for_bit(tmp_path, capsys):
+    """kill -9 a CLI sweep mid-way, resume it, compare with an uninterrupted run."""
+    # 96 points in chunks of 8: 12 chunks of ~0.1 s each after the compile, so the
+    # kill lands mid-sweep.
+    flags = ["--A", "1.40:1.48:96", "--transient", "200", "--samples", "64",
+             "--chunk-size", "8", "--quiet"]
+    killed = tmp_path / "killed.npz"
+    partial = str(killed) + ".partial"
+    process = subprocess.Popen([sys.executable, "-m", "jaxpend", "bifurcation", *flags,
+                                "--out", str(killed)], env=_subprocess_env(1),
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and process.poll() is None:
+            if os.path.isdir(partial) and sum(
+                    name.startswith("chunk-") for name in os.listdir(partial)) >= 3:
+                break
+            time.sleep(0.005)
+        assert process.poll() is None, "the sweep finished before it could be killed"
+        process.send_signal(signal.SIGKILL)
+        process.wait(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    chunks = sorted(n for n in os.listdir(partial) if n.startswith("chunk-"))
+    assert 3 <= len(chunks) < 12 and not killed.exists()
+    for name in chunks:  # every chunk on disk is complete
+        with np.load(os.path.join(partial, name)) as data:
+            assert data["theta"].shape == (8, 64)
+
+    # Without --resume the unfinished sweep is refused; with other parameters too.
+    assert main(["bifurcation", *flags, "--out", str(killed)]) == 2
+    assert "--resume" in capsys.readouterr().err
+    assert main(["bifurcation", *flags[:-1], "--transient", "201", "--resume",
+                 "--out", str(killed)]) == 2
+    assert "different parameters" in capsys.readouterr().err
+
+    assert main(["bifurcation", *flags, "--resume", "--out", str(killed)]) == 0
+    assert not os.path.exists(partial)  # removed once the output is written
+    whole = tmp_path / "whole.npz"
+    assert main(["bifurcation", *flags, "--out", str(whole)]) == 0
+    with np.load(killed) as a, np.load(whole) as b:
+        assert sorted(a.files) == sorted(b.files)
+        for key in a.files:
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)

@@ -1,0 +1,59 @@
+"""The unrolled explicit Runge-Kutta steps in `_stepping.py` against diffrax's own.
+
+Reference: diffrax's generic `solver.step` on the same tableau. Both compute the same
+sums in a different order, so they agree to rounding: after 96 steps of a non-chaotic
+problem (A = 1.2, period 1) the difference is a few hundred ulps of values of order 1,
+hence the 1e-11 bound in float64 (1e-4 in float32, where one ulp is 1.2e-7).
+"""
+
+import diffrax
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxpend
+from jaxpend import _stepping
+from jaxpend._models import cast_model
+from jaxpend._stepping import DEFAULT_SOLVER, PhaseTime, advance_one_period
+
+TOL = {"float64": 1e-11, "float32": 1e-4}
+
+
+def _periods(solver, model, y0, generic):
+    term = diffrax.ODETerm(PhaseTime(model, model.drive_period))
+    original = _stepping._explicit_tableau
+    if generic:
+        _stepping._explicit_tableau = lambda solver: None
+    try:
+        fn = jax.jit(lambda y: jax.lax.fori_loop(
+            0, 3, lambda k, y: advance_one_period(term, solver, 32, y, k), y))
+        return np.asarray(fn(y0))
+    finally:
+        _stepping._explicit_tableau = original
+
+
+@pytest.mark.parametrize("precision", ["float64", "float32"])
+@pytest.mark.parametrize("solver", [diffrax.Dopri8(), diffrax.Tsit5(), diffrax.Heun()],
+                         ids=["dopri8", "tsit5", "heun"])
+def test_advance_one_period_matches_diffrax_step(solver, precision):
+    dtype = jnp.float64 if precision == "float64" else jnp.float32
+    model = cast_model(jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.25])), dtype)
+    y0 = jnp.stack([jnp.full((2,), 0.5, dtype), jnp.zeros((2,), dtype)])
+    fast = _periods(solver, model, y0, generic=False)
+    slow = _periods(solver, model, y0, generic=True)
+    assert fast.dtype == np.dtype(precision)
+    np.testing.assert_allclose(fast, slow, rtol=0, atol=TOL[precision])
+
+
+def test_default_solver_in_diffeqsolve_matches_dopri8():
+    """Same error estimate (hence the same adaptive steps) and dense output (saves
+    between steps) as diffrax's Dopri8; one adaptive run checks both."""
+    model = jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.25]))
+    controller = diffrax.PIDController(rtol=1e-8, atol=1e-8)
+    kwargs = dict(t1=30.0, n_save=37, stepsize_controller=controller)
+    fast = jaxpend.simulate(model, solver=DEFAULT_SOLVER, **kwargs)
+    slow = jaxpend.simulate(model, solver=diffrax.Dopri8(), **kwargs)
+    np.testing.assert_array_equal(fast.stats["num_steps"], slow.stats["num_steps"])
+    np.testing.assert_allclose(fast.ys, slow.ys, rtol=0, atol=1e-11)
+    assert isinstance(DEFAULT_SOLVER, diffrax.Dopri8)
