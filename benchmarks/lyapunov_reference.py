@@ -11,8 +11,10 @@ a few hundred seconds, so the two runs are two finite-time samples of the same l
 they agree within the finite-time spread (which this script also estimates, from the
 spread of 500-period block averages of the jaxpend run), not to rounding.
 
-Run: `.venv/bin/python benchmarks/lyapunov_reference.py [--periods 4000] [--A 1.5]`
-(scipy takes about 30 ms per period here).
+Run: `.venv/bin/python benchmarks/lyapunov_reference.py [--periods 4000] [--A 1.5]
+[--theta0 0.5]` (scipy takes about 20 ms per period here). The ensemble numbers in
+docs/lyapunov.md are this script's `dop853_spectrum` from theta0 = 0.2, 0.4, 0.6, 0.8 at
+2000 periods.
 """
 
 import argparse
@@ -64,19 +66,21 @@ def main():
     parser.add_argument("--omega", type=float, default=2.0 / 3.0)
     parser.add_argument("--periods", type=int, default=4000)
     parser.add_argument("--transient", type=int, default=200)
+    parser.add_argument("--theta0", type=float, default=0.5)
     args = parser.parse_args()
     model = jaxpend.DampedDrivenPendulum(A=args.A, omega=args.omega)
+    y0 = (args.theta0, 0.0)
 
     start = time.perf_counter()
-    tangent = tangent_lyapunov(model, periods=args.periods, transient=args.transient,
+    tangent = tangent_lyapunov(model, y0, periods=args.periods, transient=args.transient,
                                history=True)
     t_tangent = time.perf_counter() - start
     start = time.perf_counter()
-    pair = two_trajectory_lyapunov(model, periods=args.periods, transient=args.transient)
+    pair = two_trajectory_lyapunov(model, y0, periods=args.periods, transient=args.transient)
     t_pair = time.perf_counter() - start
     start = time.perf_counter()
     reference = dop853_spectrum(args.A, args.omega, transient=args.transient,
-                                periods=args.periods)
+                                periods=args.periods, theta0=args.theta0)
     t_reference = time.perf_counter() - start
 
     # Finite-time spread: lambda_1 over consecutive 500-period blocks of the jaxpend run.

@@ -40,6 +40,7 @@ from ._periods import detect_period, rotation_number
 from ._precision import resolve_dtype
 from ._section import stroboscope
 from ._solve import simulate
+from .plot._lyapunov import paper_tangent_step
 
 __all__ = ["PaperResults", "compute_paper", "reproduce", "measured_period",
            "PAPER_AMPLITUDES", "EXTRA_STEPS"]
@@ -54,7 +55,7 @@ PAPER_REPORTED_LYAPUNOV = 0.06132158503950399
 # most of this command's run time; the stroboscope keeps the default.
 _SOLVER = diffrax.Dopri8()
 # Hooks run by `reproduce` after the paper's figures (see the module docstring).
-EXTRA_STEPS: tuple = ()
+EXTRA_STEPS: tuple = (paper_tangent_step,)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -47,7 +47,7 @@ from ._grid import Grid
 from ._io import save_npz_atomic, write_text_atomic
 
 __all__ = ["run_sweep", "plan_chunk_size", "result_bytes", "available_host_memory",
-           "discard_checkpoint", "fingerprint_of", "format_bytes"]
+           "check_fits_in_memory", "discard_checkpoint", "fingerprint_of", "format_bytes"]
 
 _MANIFEST = "manifest.json"
 _FORMAT_VERSION = 1
@@ -87,6 +87,18 @@ def available_host_memory() -> int:
         return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError, AttributeError):
         return 8 * 1024**3
+
+
+def check_fits_in_memory(needed: int, detail: str, *, advice: str = "use fewer points") -> None:
+    """Refuse, before any work, a result of `needed` bytes that the host cannot hold.
+
+    **Raises:** `ValueError` stating the bytes needed (`detail` says how they add up)
+    and the budget, the host memory available now.
+    """
+    budget = available_host_memory()
+    if needed > budget:
+        raise ValueError(f"the result would need {format_bytes(needed)} ({detail}) but only "
+                         f"{format_bytes(budget)} of memory is available; {advice}")
 
 
 def _available_device_memory(devices) -> int:
@@ -311,15 +323,13 @@ def run_sweep(
     (before any work), for a bad chunk size, if `checkpoint` holds an unfinished sweep
     and `resume` is False, or if it holds a different sweep.
     """
+    if not isinstance(grid, Grid):
+        raise ValueError(f"grid must be a jaxpend.Grid, got {type(grid).__name__}")
     spec = _normalise_outputs(outputs)
     n_points = grid.size
-    needed = result_bytes(n_points, spec)
-    budget = available_host_memory()
-    if needed > budget:
-        raise ValueError(
-            f"the result would need {format_bytes(needed)} ({n_points} points x "
-            f"{format_bytes(result_bytes(1, spec))} each) but only {format_bytes(budget)} of "
-            "memory is available; use fewer points or fewer samples")
+    check_fits_in_memory(result_bytes(n_points, spec),
+                         f"{n_points} points x {format_bytes(result_bytes(1, spec))} each",
+                         advice="use fewer points or fewer samples")
     devices = jax.local_devices()
     chunk = plan_chunk_size(n_points, spec, chunk_size=chunk_size,
                             memory_fraction=memory_fraction, devices=devices)
