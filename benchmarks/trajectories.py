@@ -371,7 +371,8 @@ def plot_work_precision(wp, path, wp_n):
                   marker=next(markers), label=key)
     ax.set_xlabel("error at t = 200 s vs DOP853 rtol 1e-13 (rad, rad/s)")
     ax.set_ylabel("time per trajectory (s)")
-    ax.set_title(f"Work-precision, paper problem (jaxpend, numba: batch of {wp_n})")
+    ax.set_title(f"Work-precision, paper problem (jaxpend batch {wp_n}, "
+                 f"numba batch {min(wp_n, 2000)}, scipy one at a time)", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

@@ -23,7 +23,7 @@ from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD
 from ._sweep import run_sweep
 
 __all__ = ["OrbitKernel", "OrbitSweep", "sweep_orbits", "default_period_tol",
-           "split_parameters"]
+           "split_parameters", "describe_failures"]
 
 # Period tolerance by precision. float64: see `_periods.py` (integration error < 1e-9 per
 # sample, so a settled orbit repeats to ~1e-9; 1e-6 leaves a margin of 1000 and still
@@ -156,10 +156,7 @@ class OrbitSweep:
         bad = self.status != STATUS_OK
         if not bad.any():
             return ""
-        kinds = sorted({STATUS_NAMES.get(int(c), str(int(c))) for c in self.status[bad]})
-        where = np.argwhere(bad)[:limit].tolist()
-        return (f"{int(bad.sum())} of {bad.size} members failed ({', '.join(kinds)}); "
-                f"first grid indices: {where}")
+        return describe_failures(self.status, self.axes, limit=limit)
 
     def arrays(self) -> dict:
         """Everything as numpy arrays, for `np.savez`: axes and fixed values by name."""
@@ -173,6 +170,27 @@ class OrbitSweep:
                    precision=np.asarray(self.precision), tol=np.asarray(self.tol),
                    axis_names=np.asarray(list(self.axes), dtype=str))
         return out
+
+
+def describe_failures(status: np.ndarray, axes: dict, *, limit: int = 10) -> str:
+    """'2 of 16 members failed (non-finite); first: [5] A=1e+300, [9] A=2e+300', or ''.
+
+    `status` has the grid's shape and `axes` its {name: 1-D values} in axis order, so
+    each failed member is named by its grid index and its parameter values.
+    """
+    status = np.asarray(status)
+    bad = status != STATUS_OK
+    if not bad.any():
+        return ""
+    kinds = sorted({STATUS_NAMES.get(int(c), str(int(c))) for c in status[bad]})
+    names = list(axes)
+    where = []
+    for index in np.argwhere(bad)[:limit]:
+        values = " ".join(f"{name}={float(axes[name][i]):.6g}" for name, i in zip(names, index))
+        where.append(f"{index.tolist()} {values}".strip())
+    more = ", ..." if int(bad.sum()) > limit else ""
+    return (f"{int(bad.sum())} of {bad.size} members failed ({', '.join(kinds)}); "
+            f"first: {', '.join(where)}{more}")
 
 
 def split_parameters(parameters: dict) -> Grid:

@@ -14,6 +14,7 @@ that sliver are the "few points on the border" that may be labelled either way.
 """
 
 import functools
+import math
 
 import jax
 import jax.numpy as jnp
@@ -72,8 +73,23 @@ def detect_period(
     - `max_period`: largest period tried, default 64; it must be < samples.
 
     **Returns:** int array of shape batch: the period, or 0 for none.
+
+    **Raises:** `ValueError` for unequal shapes, a tol that is not finite and > 0, or a
+    max_period outside [1, samples - 1].
     """
+    if jnp.shape(theta) != jnp.shape(v) or jnp.ndim(theta) < 1:
+        raise ValueError(f"theta and v must have the same shape (*batch, samples), got "
+                         f"{jnp.shape(theta)} and {jnp.shape(v)}")
+    if not isinstance(tol, jax.core.Tracer):
+        try:
+            value = float(tol)
+        except (TypeError, ValueError):
+            value = math.nan
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"tol must be a finite number > 0, got {tol!r}")
     samples = theta.shape[-1]
+    if isinstance(max_period, bool) or int(max_period) != max_period:
+        raise ValueError(f"max_period must be an integer, got {max_period!r}")
     if not 1 <= max_period < samples:
         raise ValueError(
             f"max_period must be in [1, samples - 1] = [1, {samples - 1}], got {max_period}"
@@ -82,7 +98,6 @@ def detect_period(
     return _detect_period(theta, v, jnp.asarray(tol, theta.dtype), max_period)
 
 
-@jax.jit
 def rotation_number(
     turns: Int[Array, "*batch samples_minus_1"], period: Int[Array, "*batch"]
 ) -> Int[Array, "*batch"]:
@@ -91,7 +106,17 @@ def rotation_number(
     For a periodic member (period p > 0) it is the sum of `turns` over the last p sample
     intervals: non-zero means the pendulum rotates (winds over the top) each cycle, zero
     that it oscillates. For p = 0 it is the net number of turns over the whole window.
+
+    **Raises:** `ValueError` unless `turns` has shape (*batch, n) for `period`'s batch.
     """
+    if jnp.ndim(turns) < 1 or jnp.shape(turns)[:-1] != jnp.shape(period):
+        raise ValueError(f"turns must have shape (*batch, samples - 1) with batch = period's "
+                         f"shape, got {jnp.shape(turns)} and {jnp.shape(period)}")
+    return _rotation_number(turns, period)
+
+
+@jax.jit
+def _rotation_number(turns, period):
     n = turns.shape[-1]
     index = jnp.broadcast_to(jnp.arange(n, dtype=period.dtype), turns.shape)
     last_cycle = index >= (n - period[..., None])

@@ -6,16 +6,20 @@ samples are step end-points: no interpolation, and the cost in memory is
 batch x samples, independent of the number of integration steps.
 """
 
+import math
+
 import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float, Int
 
 from ._models import cast_model
 from ._precision import resolve_dtype
 from ._solve import batched_initial_state
 from ._status import STATUS_NONFINITE, STATUS_OK
+from ._sweep import check_fits_in_memory
 from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD, PhaseTime, advance_one_period
 
 __all__ = ["Section", "stroboscope", "wrap_angle"]
@@ -67,11 +71,18 @@ def stroboscope(
     - `precision`: "float64" (default) or "float32".
 
     **Returns:** a `Section`; the first sample is at t = transient * T.
+
+    **Raises:** `ValueError` for bad arguments, and before any work for a result that
+    would not fit in the available host memory.
     """
     _check_counts(transient=transient, samples=samples, steps_per_period=steps_per_period)
     dtype = resolve_dtype(precision)
     model = cast_model(model, dtype)
-    y0, _ = batched_initial_state(model, y0, dtype)
+    y0, shape = batched_initial_state(model, y0, dtype)
+    members, itemsize = math.prod(shape), np.dtype(dtype).itemsize
+    check_fits_in_memory(members * samples * (2 * itemsize + 4),
+                         f"{members} members x {samples} samples x (theta, v, turns)",
+                         advice="use fewer members or fewer samples")
     theta, v, turns, status = _stroboscope(model, y0, transient, samples, solver,
                                            steps_per_period)
     return Section(theta=theta, v=v, turns=turns, status=status, precision=precision)

@@ -25,6 +25,7 @@ from ._models import batch_shape, cast_model
 from ._precision import resolve_dtype
 from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD
 from ._status import STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK
+from ._sweep import check_fits_in_memory
 
 __all__ = ["Simulation", "simulate", "initial_state", "batched_initial_state"]
 
@@ -65,8 +66,18 @@ def initial_state(y0, dtype=None) -> Array:
 
 
 def batched_initial_state(model, y0, dtype) -> tuple[Array, tuple[int, ...]]:
-    """`initial_state(y0)` broadcast with the model's parameters: (2, *batch) and batch."""
+    """`initial_state(y0)` broadcast with the model's parameters: (2, *batch) and batch.
+
+    **Raises:** `ValueError` for a non-finite initial state given as concrete values.
+    """
     y0 = initial_state(y0, dtype)
+    try:
+        host = np.asarray(y0)
+    except Exception:  # a tracer inside jit: nothing to check on the host
+        host = None
+    if host is not None and not np.all(np.isfinite(host)):
+        raise ValueError(f"y0 must be finite, got {host[~np.isfinite(host)].reshape(-1)[0]!r} "
+                         f"among its {host.size} values")
     shape = jnp.broadcast_shapes(batch_shape(model), y0.shape[1:])
     leading = (1,) * (len(shape) - (y0.ndim - 1))
     y0 = jnp.broadcast_to(y0.reshape((2, *leading, *y0.shape[1:])), (2, *shape))
@@ -75,8 +86,9 @@ def batched_initial_state(model, y0, dtype) -> tuple[Array, tuple[int, ...]]:
 
 def _save_times(t0, t1, ts, n_save):
     if ts is None:
-        if n_save < 2:
-            raise ValueError(f"n_save must be >= 2, got {n_save}")
+        if isinstance(n_save, bool) or int(n_save) != n_save or n_save < 2:
+            raise ValueError(f"n_save must be an integer >= 2, got {n_save!r}")
+        n_save = int(n_save)
         ts = np.linspace(t0, t1, n_save)
     ts = np.asarray(ts, dtype=float)
     if ts.ndim != 1 or ts.size < 1 or not np.all(np.isfinite(ts)):
@@ -123,16 +135,26 @@ def simulate(
 
     **Returns:** a `Simulation`.
 
-    **Raises:** `ValueError` for bad arguments.
+    **Raises:** `ValueError` for bad arguments (naming the argument and the value), and
+    before any work for a result that would not fit in the available host memory.
     """
     dtype = resolve_dtype(precision)
     if not math.isfinite(t0) or not math.isfinite(t1) or not t1 > t0:
         raise ValueError(f"need finite t0 < t1, got t0={t0!r}, t1={t1!r}")
     if int(steps_per_period) != steps_per_period or steps_per_period < 1:
         raise ValueError(f"steps_per_period must be an integer >= 1, got {steps_per_period!r}")
+    if max_steps is not None and (isinstance(max_steps, bool) or int(max_steps) != max_steps
+                                  or max_steps < 1):
+        raise ValueError(f"max_steps must be an integer >= 1 or None, got {max_steps!r}")
     save_ts = _save_times(t0, t1, ts, n_save)
     model = cast_model(model, dtype)
     y0, shape = batched_initial_state(model, y0, dtype)
+    members, itemsize = math.prod(shape), np.dtype(dtype).itemsize
+    # The saved states are held twice at the peak (diffrax's buffer and its transpose).
+    check_fits_in_memory(2 * members * save_ts.size * 2 * itemsize,
+                         f"{members} members x {save_ts.size} saved times x 2 x {itemsize} B, "
+                         "held twice while it is computed",
+                         advice="use fewer members or fewer save times")
     period = _natural_period(model)
     adaptive = not isinstance(stepsize_controller, diffrax.ConstantStepSize)
     if dt0 is None:

@@ -58,13 +58,11 @@ def test_undamped_pendulum_conserves_energy_and_has_the_exact_period(theta0):
 
 
 def test_small_angle_limit():
-    # theta = theta0 cos(t) to first order; the neglected cubic term of sin makes the
-    # relative error O(theta0^2 t / 16) ~ 1e-5 over 20 s at theta0 = 1e-2.
+    # theta = theta0 cos(t) to first order; the neglected cubic term of sin shifts the
+    # frequency by theta0^2 / 16, a phase error of 2.5e-4 rad by t = 40 s at theta0 = 1e-2.
     theta0 = 1e-2
-    model = jaxpend.DampedDrivenPendulum(beta=0.0, A=0.0)
-    sol = jaxpend.simulate(model, (theta0, 0.0), 0.0, 20.0, n_save=401)
-    ts = np.asarray(sol.ts)
-    np.testing.assert_allclose(sol.ys[:, 0], theta0 * np.cos(ts), atol=theta0 * 2e-4)
+    ts, ys = _undamped(theta0)
+    np.testing.assert_allclose(ys[:, 0], theta0 * np.cos(ts), atol=theta0 * 4e-4)
 
 
 def test_parameters_broadcast_into_a_batch():

@@ -10,15 +10,53 @@ import jaxpend
 from helpers import dop853, pendulum_rhs
 
 AMPLITUDES = np.array([1.0, 1.2, 1.35, 1.45, 1.5])
+# One span and one batch shape for most tests here, so that they share one compile.
+TS = np.linspace(0.0, 50.0, 201)
 
 
-def test_agrees_with_dop853_over_fifty_seconds():
-    ts = np.linspace(0.0, 50.0, 201)
-    sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=jnp.asarray(AMPLITUDES)), ts=ts, t1=50.0)
+def _five(g=jnp.full(5, 10.0), **parameters):
+    # g is always an array here, so that the g = 1e300 case below reuses the compile.
+    model = jaxpend.DampedDrivenPendulum(A=jnp.asarray(AMPLITUDES), g=g, **parameters)
+    return jaxpend.simulate(model, ts=TS, t1=50.0)
+
+
+@pytest.fixture(scope="module")
+def five():
+    return _five()
+
+
+def test_agrees_with_dop853_over_fifty_seconds(five):
     for i, amplitude in enumerate(AMPLITUDES):
-        reference = dop853(pendulum_rhs(A=amplitude), (0.5, 0.0), ts)
+        reference = dop853(pendulum_rhs(A=amplitude), (0.5, 0.0), TS)
         # Default method error ~1e-10 per 50 s; chaos (A = 1.5) amplifies it at most ~e^5.
-        np.testing.assert_allclose(sol.ys[i], reference, atol=1e-8)
+        np.testing.assert_allclose(five.ys[i], reference, atol=1e-8)
+
+
+def test_batch_equals_loop_of_single_solves(five):
+    for i, amplitude in enumerate(AMPLITUDES):
+        single = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=float(amplitude)), ts=TS, t1=50.0)
+        # Same arithmetic; only XLA's vector versus scalar code paths may round a
+        # multiply-add differently (1 ulp, 1e-16), which the transient chaos of these
+        # members amplifies by up to ~1e4 in 50 s (measured 3e-12 at A = 1.2 by t = 60).
+        np.testing.assert_allclose(five.ys[i], single.ys, rtol=0, atol=1e-10)
+
+
+def test_failed_member_is_isolated(five):
+    # g = 1e300 overflows the gravity term: that member becomes non-finite, the others not.
+    mixed = _five(g=jnp.array([10.0, 10.0, 10.0, 10.0, 1e300]))
+    assert mixed.status.tolist() == [0, 0, 0, 0, jaxpend._status.STATUS_NONFINITE]
+    assert np.all(np.isnan(mixed.ys[4]))
+    np.testing.assert_array_equal(mixed.ys[:4], five.ys[:4])
+
+
+def test_second_call_does_not_recompile(five):
+    compiles = []
+    jax.monitoring.register_event_duration_secs_listener(
+        lambda event, duration, **kwargs: compiles.append(event)
+        if event == "/jax/core/compile/backend_compile_duration" else None
+    )
+    _five(beta=0.4).ys.block_until_ready()
+    assert compiles == []
 
 
 @pytest.mark.parametrize("solver,order", [(diffrax.Dopri8(), 8), (diffrax.Tsit5(), 5)])
@@ -43,16 +81,6 @@ def test_default_accuracy_beats_odeint_defaults_at_t200():
     for i, amplitude in enumerate(amplitudes):
         reference = dop853(pendulum_rhs(A=amplitude), (0.5, 0.0), [0.0, 200.0], rtol=1e-13, atol=1e-13)
         assert np.max(np.abs(np.asarray(sol.ys[i, -1]) - reference[-1])) < 4e-7
-
-
-def test_batch_equals_loop_of_single_solves():
-    batch = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=jnp.asarray(AMPLITUDES)), t1=60.0, n_save=7)
-    for i, amplitude in enumerate(AMPLITUDES):
-        single = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=float(amplitude)), t1=60.0, n_save=7)
-        # Same arithmetic; only XLA's vector versus scalar code paths may round a
-        # multiply-add differently (1 ulp, 1e-16), which the transient chaos of these
-        # members amplifies by up to ~1e4 in 60 s (measured 3e-12 at A = 1.2).
-        np.testing.assert_allclose(batch.ys[i], single.ys, rtol=0, atol=1e-10)
 
 
 @pytest.mark.parametrize("controller", [diffrax.ConstantStepSize(),
@@ -82,31 +110,6 @@ def test_float32_is_an_option_and_is_reported():
 def test_float64_is_the_default():
     sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(), t1=1.0, n_save=2)
     assert sol.precision == "float64" and sol.ys.dtype == jnp.float64
-
-
-def test_failed_member_is_isolated():
-    # g = 1e300 overflows sin's prefactor: that member becomes non-finite, the others not.
-    good = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=jnp.array([1.2, 1.3])), t1=10.0, n_save=3)
-    mixed = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=jnp.array([1.2, 1.3, 1.2]),
-                                                          g=jnp.array([10.0, 10.0, 1e300])),
-                             t1=10.0, n_save=3)
-    assert mixed.status.tolist() == [0, 0, jaxpend._status.STATUS_NONFINITE]
-    assert np.all(np.isnan(mixed.ys[2]))
-    np.testing.assert_allclose(mixed.ys[:2], good.ys, rtol=0, atol=1e-14)
-
-
-def test_second_call_does_not_recompile():
-    compiles = []
-    jax.monitoring.register_event_duration_secs_listener(
-        lambda event, duration, **kwargs: compiles.append(event)
-        if event == "/jax/core/compile/backend_compile_duration" else None
-    )
-    model = jaxpend.DampedDrivenPendulum(A=jnp.array([1.1, 1.2, 1.3]))
-    jaxpend.simulate(model, t1=20.0, n_save=5).ys.block_until_ready()
-    before = len(compiles)
-    other = jaxpend.DampedDrivenPendulum(A=jnp.array([1.4, 1.45, 1.5]))
-    jaxpend.simulate(other, t1=20.0, n_save=5).ys.block_until_ready()
-    assert len(compiles) == before
 
 
 @pytest.mark.parametrize("kwargs,match", [({"n_save": 1}, "n_save"), ({"t1": -1.0}, "t1"),

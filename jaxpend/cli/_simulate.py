@@ -1,10 +1,14 @@
 """`jaxpend simulate`: trajectories over a grid, written to an npz."""
 
+import sys
+
 import numpy as np
 
 from .._io import save_npz_atomic
+from .._orbit import describe_failures
 from .._solve import simulate
-from .._status import STATUS_NAMES, STATUS_OK
+from .._status import STATUS_OK
+from .._sweep import check_fits_in_memory
 from ._common import (UsageError, add_output_flags, add_parameter_flags, check_writable,
                       grid_from_args, positive_int, print_json)
 
@@ -43,13 +47,21 @@ def run(args) -> int:
     if not args.t1 > args.t0:
         raise UsageError(f"--t1 must be > --t0, got t0={args.t0}, t1={args.t1}")
     controller = diffrax.ConstantStepSize()
+    for flag in ("rtol", "atol"):  # each checked as given, before one defaults to the other
+        value = getattr(args, flag)
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise UsageError(f"--{flag} must be finite and > 0, got {value}")
     if args.rtol is not None or args.atol is not None:
         rtol = args.rtol if args.rtol is not None else args.atol
         atol = args.atol if args.atol is not None else rtol
-        for flag, value in (("--rtol", rtol), ("--atol", atol)):
-            if not (np.isfinite(value) and value > 0):
-                raise UsageError(f"{flag} must be finite and > 0, got {value}")
         controller = diffrax.PIDController(rtol=rtol, atol=atol)
+    # Refuse a result that cannot fit before building the grid's arrays (the API checks
+    # again, but by then the per-member parameters exist).
+    itemsize = np.dtype(args.precision).itemsize
+    check_fits_in_memory(2 * grid.size * args.n_save * 2 * itemsize,
+                         f"{grid.size} members x {args.n_save} saved times x 2 x {itemsize} B, "
+                         "held twice while it is computed",
+                         advice="use fewer points or a smaller --n-save")
     model, y0 = grid.model_and_state()
     sol = simulate(model, y0, args.t0, args.t1, n_save=args.n_save, stepsize_controller=controller,
                    steps_per_period=args.steps_per_period, precision=args.precision)
@@ -63,10 +75,7 @@ def run(args) -> int:
     save_npz_atomic(args.out, arrays)
     failed = int(np.sum(status != STATUS_OK))
     if failed:
-        bad = np.argwhere(status != STATUS_OK)[:10].tolist()
-        print(f"jaxpend simulate: {failed} of {status.size} members failed "
-              f"({', '.join(sorted({STATUS_NAMES[int(c)] for c in status[status != STATUS_OK]}))}); "
-              f"first grid indices: {bad}", file=__import__("sys").stderr)
+        print(f"jaxpend simulate: {describe_failures(status, grid.axes)}", file=sys.stderr)
     if args.json:
         print_json({"out": args.out, "grid_shape": list(shape), "n_save": args.n_save,
                     "precision": args.precision, "failed": failed,
