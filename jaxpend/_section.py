@@ -19,8 +19,8 @@ from ._models import cast_model
 from ._precision import resolve_dtype
 from ._solve import batched_initial_state
 from ._status import STATUS_NONFINITE, STATUS_OK
-from ._sweep import check_fits_in_memory
 from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD, PhaseTime, advance_one_period
+from ._sweep import check_fits_in_memory
 
 __all__ = ["Section", "stroboscope", "wrap_angle"]
 

@@ -23,11 +23,15 @@ from jaxtyping import Array, Float, Int
 
 from ._models import batch_shape, cast_model
 from ._precision import resolve_dtype
-from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD
 from ._status import STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK
+from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD
 from ._sweep import check_fits_in_memory
 
 __all__ = ["Simulation", "simulate", "initial_state", "batched_initial_state"]
+
+# The most steps one solve may take: far beyond any useful run (2^30 Dopri8 steps take
+# hours per member), and it keeps max_steps a machine integer (t1 = 1e300 would not be).
+MAX_STEPS_LIMIT = 2**30
 
 
 class Simulation(eqx.Module):
@@ -166,7 +170,13 @@ def simulate(
         # Rounded up to a power of two: max_steps is static, so this keeps nearby spans on
         # one compiled program; with SaveAt(ts) it bounds the loop but allocates nothing.
         needed = int(math.ceil((t1 - t0) / float(dt0.min()))) + 2
+        if not adaptive and needed > MAX_STEPS_LIMIT:
+            raise ValueError(f"t1 - t0 = {t1 - t0:g} s takes {needed:.3g} steps of dt0 = "
+                             f"{float(dt0.min()):g} s; at most {MAX_STEPS_LIMIT} are allowed: "
+                             "shorten [t0, t1] or take larger steps")
         max_steps = 100_000 if adaptive else 1 << (needed - 1).bit_length()
+    elif max_steps > MAX_STEPS_LIMIT:
+        raise ValueError(f"max_steps must be <= {MAX_STEPS_LIMIT}, got {max_steps!r}")
 
     shared_step = not adaptive and dt0.ndim == 0
     run = _solve_batched if shared_step else _solve_each

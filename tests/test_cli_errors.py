@@ -101,7 +101,7 @@ CASES = {
     ],
     "simulate": PARAMETERS + UNWRITABLE_FILE + [
         ("--n-save", "1", "1"), ("--n-save", "0", "0"), ("--t1", "inf", "inf"),
-        ("--t0", "nan", "nan"), ("--t1", "-5", "-5"), ("--rtol", "-1", "-1"),
+        ("--t0", "nan", "nan"), ("--t1", "-5", "-5"), ("--t1", "1e300", "1e+300"), ("--rtol", "-1", "-1"),
         ("--atol", "nan", "nan"), ("--steps-per-period", "0", "0"), ("--out", "/tmp", "/tmp"),
     ],
     "bifurcation": PARAMETERS + SWEEP,
@@ -179,6 +179,8 @@ def _simulate_bytes(members, n_save):
      _simulate_bytes(10**6, 10**7)),
     # bifurcation keeps (theta, v) samples per point: 10^7 x 10^5 x 16 B = 14.6 TiB.
     (["bifurcation", "--A", "0:1:10000000", "--samples", "100000", "--quiet"], "14.6 TiB"),
+    # A range whose axis alone cannot be built: 10^12 float64 = 7.3 TiB.
+    (["period-map", "--A", "0:1:1000000000000", "--omega", "0:1:2"], "7.3 TiB"),
 ])
 def test_oversize_work_is_refused_up_front(argv, needle, tmp_path, capsys):
     _COMPILED.clear()

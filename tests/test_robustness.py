@@ -55,6 +55,7 @@ API_CASES = {
                                  "y0"),
     "simulate ts outside": (lambda: jp.simulate(_pendulum(), t1=1.0, ts=[2.0]), "ts"),
     "simulate max_steps=0": (lambda: jp.simulate(_pendulum(), max_steps=0), "max_steps"),
+    "simulate t1=1e300": (lambda: jp.simulate(_pendulum(), t1=1e300), "t1"),
     "simulate dt0=0": (lambda: jp.simulate(_pendulum(), dt0=0.0), "dt0"),
     "simulate steps_per_period=0": (lambda: jp.simulate(_pendulum(), steps_per_period=0),
                                     "steps_per_period"),

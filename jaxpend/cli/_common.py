@@ -47,6 +47,14 @@ def parse_values(text: str, flag: str) -> np.ndarray:
             raise UsageError(f"{flag}: NUM must be an integer >= 1, got {parts[2]!r} in {text!r}") from None
         if num < 1:
             raise UsageError(f"{flag}: NUM must be an integer >= 1, got {num} in {text!r}")
+        if num > 10**6:  # the axis itself must fit (numpy would raise a MemoryError)
+            from .._sweep import check_fits_in_memory
+
+            try:
+                check_fits_in_memory(8 * num, f"{flag} axis alone: {num} float64 values",
+                                     advice="use a smaller NUM")
+            except ValueError as error:
+                raise UsageError(f"{flag}: {error}") from None
         return np.linspace(start, stop, num)
     items = text.split(",")
     return np.asarray([_number(item, flag, text, allowed) for item in items], dtype=float)

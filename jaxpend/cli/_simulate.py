@@ -5,12 +5,17 @@ import sys
 import numpy as np
 
 from .._io import save_npz_atomic
-from .._orbit import describe_failures
-from .._solve import simulate
+from .._solve import MAX_STEPS_LIMIT, simulate
 from .._status import STATUS_OK
-from .._sweep import check_fits_in_memory
-from ._common import (UsageError, add_output_flags, add_parameter_flags, check_writable,
-                      grid_from_args, positive_int, print_json)
+from ._common import (
+    UsageError,
+    add_output_flags,
+    add_parameter_flags,
+    check_writable,
+    grid_from_args,
+    positive_int,
+    print_json,
+)
 
 
 def add_parser(subparsers):
@@ -39,6 +44,9 @@ def run(args) -> int:
 
     import jaxpend  # noqa: F401  (x64 switch)
 
+    from .._orbit import describe_failures
+    from .._sweep import check_fits_in_memory
+
     grid = grid_from_args(args)
     check_writable(args.out)
     for flag in ("t0", "t1"):
@@ -46,6 +54,12 @@ def run(args) -> int:
             raise UsageError(f"--{flag} must be finite, got {getattr(args, flag)}")
     if not args.t1 > args.t0:
         raise UsageError(f"--t1 must be > --t0, got t0={args.t0}, t1={args.t1}")
+    omega = grid.axes["omega"] if "omega" in grid.axes else grid.fixed["omega"]
+    steps = (args.t1 - args.t0) * float(np.max(omega)) / (2 * np.pi) * args.steps_per_period
+    if args.rtol is None and args.atol is None and steps > MAX_STEPS_LIMIT:
+        raise UsageError(f"--t1 {args.t1:g} (from --t0 {args.t0:g}) takes {steps:.3g} steps of "
+                         f"{args.steps_per_period} per drive period; at most {MAX_STEPS_LIMIT} "
+                         "are allowed")
     controller = diffrax.ConstantStepSize()
     for flag in ("rtol", "atol"):  # each checked as given, before one defaults to the other
         value = getattr(args, flag)
