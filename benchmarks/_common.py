@@ -43,8 +43,15 @@ def reference(A, t1=T1):
     for a in np.asarray(A, dtype=float).reshape(-1):
         key = (float(a), float(t1))
         if key not in _REF_CACHE:
-            sol = solve_ivp(rhs, (0.0, t1), [PAPER["theta0"], PAPER["v0"]], method="DOP853",
-                            rtol=1e-13, atol=1e-13, args=(float(a),))
+            sol = solve_ivp(
+                rhs,
+                (0.0, t1),
+                [PAPER["theta0"], PAPER["v0"]],
+                method="DOP853",
+                rtol=1e-13,
+                atol=1e-13,
+                args=(float(a),),
+            )
             _REF_CACHE[key] = sol.y[:, -1]
         out.append(_REF_CACHE[key])
     return np.array(out)
@@ -86,8 +93,12 @@ def median_time(fn, repeats=3, warmup=1):
 
 def machine_info():
     """The machine, the JAX devices and versions, for the header of every table."""
-    info = {"python": platform.python_version(), "platform": platform.platform(),
-            "cpu": _cpu_name(), "cores": os.cpu_count()}
+    info = {
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "cpu": _cpu_name(),
+        "cores": os.cpu_count(),
+    }
     try:
         import jax
 
@@ -125,8 +136,12 @@ def _cpu_name():
 
 def _gpu_name():
     try:
-        out = subprocess.run(["nvidia-smi", "--query-gpu=name", "--format=csv,noheader"],
-                             capture_output=True, text=True, timeout=10)
+        out = subprocess.run(
+            ["nvidia-smi", "--query-gpu=name", "--format=csv,noheader"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
         return out.stdout.strip() or None
     except (OSError, subprocess.SubprocessError):
         return None
@@ -134,9 +149,11 @@ def _gpu_name():
 
 def machine_header(info):
     gpu = info.get("gpu") or "none (no GPU lent to this run; CPU only)"
-    return (f"Machine: {info['cpu']}, {info['cores']} cores; GPU: {gpu}; "
-            f"JAX {info.get('jax')} devices {info.get('jax_devices')}; "
-            f"x64={info.get('x64')}; load average at start {info.get('load_average')}")
+    return (
+        f"Machine: {info['cpu']}, {info['cores']} cores; GPU: {gpu}; "
+        f"JAX {info.get('jax')} devices {info.get('jax_devices')}; "
+        f"x64={info.get('x64')}; load average at start {info.get('load_average')}"
+    )
 
 
 def markdown_table(header, rows):
@@ -171,8 +188,13 @@ def run_worker(script, args, env=None, timeout=900):
     full_env = dict(os.environ)
     full_env.update(env or {})
     start = time.perf_counter()
-    out = subprocess.run([sys.executable, script, *args], capture_output=True, text=True,
-                         env=full_env, timeout=timeout)
+    out = subprocess.run(
+        [sys.executable, script, *args],
+        capture_output=True,
+        text=True,
+        env=full_env,
+        timeout=timeout,
+    )
     wall = time.perf_counter() - start
     if out.returncode != 0:
         raise RuntimeError(f"worker {args} failed:\n{out.stderr[-3000:]}")

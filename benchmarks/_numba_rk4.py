@@ -38,10 +38,12 @@ def rk4_final_state(A, theta0, v0, t1, dt, g_over_L, beta, omega):
                 break
             t = j * dt
             k1t, k1v = _rhs(t, th, v, g_over_L, beta, a, omega)
-            k2t, k2v = _rhs(t + 0.5 * h, th + 0.5 * h * k1t, v + 0.5 * h * k1v,
-                            g_over_L, beta, a, omega)
-            k3t, k3v = _rhs(t + 0.5 * h, th + 0.5 * h * k2t, v + 0.5 * h * k2v,
-                            g_over_L, beta, a, omega)
+            k2t, k2v = _rhs(
+                t + 0.5 * h, th + 0.5 * h * k1t, v + 0.5 * h * k1v, g_over_L, beta, a, omega
+            )
+            k3t, k3v = _rhs(
+                t + 0.5 * h, th + 0.5 * h * k2t, v + 0.5 * h * k2v, g_over_L, beta, a, omega
+            )
             k4t, k4v = _rhs(t + h, th + h * k3t, v + h * k3v, g_over_L, beta, a, omega)
             th = th + h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t)
             v = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
@@ -50,8 +52,9 @@ def rk4_final_state(A, theta0, v0, t1, dt, g_over_L, beta, omega):
     return theta_out, v_out
 
 
-def final_state(A, *, steps_per_period, t1=200.0, theta0=0.5, v0=0.0, g=10.0, L=10.0,
-                beta=0.5, omega=2.0 / 3.0):
+def final_state(
+    A, *, steps_per_period, t1=200.0, theta0=0.5, v0=0.0, g=10.0, L=10.0, beta=0.5, omega=2.0 / 3.0
+):
     """(N, 2) final states for the amplitudes `A`, RK4 at `steps_per_period` steps."""
     A = np.ascontiguousarray(np.asarray(A, dtype=np.float64).reshape(-1))
     dt = (2.0 * math.pi / omega) / steps_per_period

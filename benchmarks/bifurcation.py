@@ -31,8 +31,14 @@ def reference_last_sample(A, transient, samples):
     from scipy.integrate import solve_ivp
 
     t_end = (transient + samples - 1) * T
-    return np.array([solve_ivp(C.rhs, (0.0, t_end), [0.5, 0.0], method="DOP853", rtol=1e-13,
-                               atol=1e-13, args=(a,)).y[:, -1] for a in A])
+    return np.array(
+        [
+            solve_ivp(
+                C.rhs, (0.0, t_end), [0.5, 0.0], method="DOP853", rtol=1e-13, atol=1e-13, args=(a,)
+            ).y[:, -1]
+            for a in A
+        ]
+    )
 
 
 def worker(n, transient, samples, spp, repeats):
@@ -56,13 +62,16 @@ def worker(n, transient, samples, spp, repeats):
         t0 = time.perf_counter()
         out = run()
         times.append(time.perf_counter() - t0)
-    theta, v = np.asarray(out.theta)[-len(CHECK_A):, -1], np.asarray(out.v)[-len(CHECK_A):, -1]
+    theta, v = np.asarray(out.theta)[-len(CHECK_A) :, -1], np.asarray(out.v)[-len(CHECK_A) :, -1]
     del jaxpend
-    return {"import_s": import_s, "first_s": first,
-            "median_s": float(np.median(times)) if times else None,
-            "final": np.stack([theta, v], -1).tolist(),
-            "periods_found": np.bincount(np.asarray(out.period), minlength=9)[:9].tolist(),
-            "devices": [str(d) for d in jax.devices()]}
+    return {
+        "import_s": import_s,
+        "first_s": first,
+        "median_s": float(np.median(times)) if times else None,
+        "final": np.stack([theta, v], -1).tolist(),
+        "periods_found": np.bincount(np.asarray(out.period), minlength=9)[:9].tolist(),
+        "devices": [str(d) for d in jax.devices()],
+    }
 
 
 def _wrapped_error(final, ref):
@@ -95,30 +104,73 @@ def benchmark(quick=False, write=True):
     rows = []
     for spp in (32, 16):
         for devices in (2, 1):
-            env = {"XLA_FLAGS": f"--xla_force_host_platform_device_count={devices}",
-                   "JAX_PLATFORMS": "cpu"}
-            wall, r = C.run_worker(SCRIPT, ["--worker", "--n", str(n), "--transient",
-                                            str(transient), "--samples", str(samples),
-                                            "--spp", str(spp), "--repeats", "1"], env=env)
+            env = {
+                "XLA_FLAGS": f"--xla_force_host_platform_device_count={devices}",
+                "JAX_PLATFORMS": "cpu",
+            }
+            wall, r = C.run_worker(
+                SCRIPT,
+                [
+                    "--worker",
+                    "--n",
+                    str(n),
+                    "--transient",
+                    str(transient),
+                    "--samples",
+                    str(samples),
+                    "--spp",
+                    str(spp),
+                    "--repeats",
+                    "1",
+                ],
+                env=env,
+            )
             err = _wrapped_error(np.array(r["final"]), ref)
             # The whole process ran the sweep twice (first + 1 timed); one end-to-end
             # run is the process minus the repeat.
             end_to_end = wall - r["median_s"]
-            rows.append([f"Dopri8 {spp}/period", len(r["devices"]), end_to_end, r["median_s"],
-                         err, odeint_total / end_to_end, odeint_total / r["median_s"]])
+            rows.append(
+                [
+                    f"Dopri8 {spp}/period",
+                    len(r["devices"]),
+                    end_to_end,
+                    r["median_s"],
+                    err,
+                    odeint_total / end_to_end,
+                    odeint_total / r["median_s"],
+                ]
+            )
             print(rows[-1], r["periods_found"], flush=True)
-    md = [f"# Bifurcation diagram: {n} amplitudes x {transient + samples} periods\n\n"
-          f"{C.machine_header(info)}\n",
-          f"odeint loop (mxstep 1e6, default tolerances, the {samples} stroboscopic times "
-          f"asked for): {per:.3f} s per amplitude on {subset} amplitudes in [1.0, 1.5], so "
-          f"{odeint_total:.0f} s for {n}; its error at t = {transient + samples - 1} T on "
-          f"A = {CHECK_A}: {od_error:.2e}.\n",
-          C.markdown_table(["jaxpend", "devices", "end to end (process), s",
-                            "sweep (compiled), s", "error", "x odeint end to end",
-                            "x odeint compiled"], rows)]
+    md = [
+        f"# Bifurcation diagram: {n} amplitudes x {transient + samples} periods\n\n"
+        f"{C.machine_header(info)}\n",
+        f"odeint loop (mxstep 1e6, default tolerances, the {samples} stroboscopic times "
+        f"asked for): {per:.3f} s per amplitude on {subset} amplitudes in [1.0, 1.5], so "
+        f"{odeint_total:.0f} s for {n}; its error at t = {transient + samples - 1} T on "
+        f"A = {CHECK_A}: {od_error:.2e}.\n",
+        C.markdown_table(
+            [
+                "jaxpend",
+                "devices",
+                "end to end (process), s",
+                "sweep (compiled), s",
+                "error",
+                "x odeint end to end",
+                "x odeint compiled",
+            ],
+            rows,
+        ),
+    ]
     markdown = "\n".join(md)
-    data = {"machine": info, "n": n, "transient": transient, "samples": samples,
-            "odeint_per_amplitude_s": per, "odeint_error": od_error, "rows": rows}
+    data = {
+        "machine": info,
+        "n": n,
+        "transient": transient,
+        "samples": samples,
+        "odeint_per_amplitude_s": per,
+        "odeint_error": od_error,
+        "rows": rows,
+    }
     if write:
         C.write_result("bifurcation", markdown, data)
     return {"markdown": markdown, "data": data}

@@ -38,36 +38,57 @@ def benchmark(quick=False, write=True):
 
     info = C.machine_info()
     rows = []
-    for n in ((2000, 20000) if quick else (2000, 20000, 100000)):
+    for n in (2000, 20000) if quick else (2000, 20000, 100000):
         A = jnp.asarray(C.amplitudes(n))
         dt0 = 3 * np.pi / 32  # drive period T = 3 pi s, 32 steps
 
         @jax.jit
         def solve(field, y0):
-            sol = diffrax.diffeqsolve(diffrax.ODETerm(field), DEFAULT_SOLVER, 0.0, C.T1, dt0,
-                                      y0, saveat=diffrax.SaveAt(t1=True), max_steps=1024)
+            sol = diffrax.diffeqsolve(
+                diffrax.ODETerm(field),
+                DEFAULT_SOLVER,
+                0.0,
+                C.T1,
+                dt0,
+                y0,
+                saveat=diffrax.SaveAt(t1=True),
+                max_steps=1024,
+            )
             return sol.ys[-1]
 
         first = jnp.stack([jnp.full((n,), 0.5), jnp.zeros((n,))])
         last = first.T
         results = {}
-        for name, field, y0 in (("component first (2, N)", jaxpend.DampedDrivenPendulum(A=A),
-                                 first),
-                                ("component last (N, 2)", ComponentLast(A), last)):
+        for name, field, y0 in (
+            ("component first (2, N)", jaxpend.DampedDrivenPendulum(A=A), first),
+            ("component last (N, 2)", ComponentLast(A), last),
+        ):
             out = jax.block_until_ready(solve(field, y0))
             t = C.median_time(lambda field=field, y0=y0: jax.block_until_ready(solve(field, y0)))
             final = np.asarray(out) if out.shape[-1] == 2 else np.asarray(out).T
             results[name] = (t, final)
         (t_first, f_first), (t_last, f_last) = results.values()
         agree = float(np.max(np.abs(f_first - f_last)))
-        rows.append([n, t_first, t_last, t_last / t_first, agree,
-                     C.max_error(f_first, np.asarray(A))])
+        rows.append(
+            [n, t_first, t_last, t_last / t_first, agree, C.max_error(f_first, np.asarray(A))]
+        )
         print(rows[-1], flush=True)
-    md = [f"# Layout: component first vs component last\n\n{C.machine_header(info)}\n",
-          "Dopri8, 32 fixed steps per drive period, t in [0, 200], state at t = 200; "
-          "median of 3 after compiling.\n",
-          C.markdown_table(["N", "(2, N), s", "(N, 2), s", "ratio last/first",
-                            "max |difference|", "error at t=200"], rows)]
+    md = [
+        f"# Layout: component first vs component last\n\n{C.machine_header(info)}\n",
+        "Dopri8, 32 fixed steps per drive period, t in [0, 200], state at t = 200; "
+        "median of 3 after compiling.\n",
+        C.markdown_table(
+            [
+                "N",
+                "(2, N), s",
+                "(N, 2), s",
+                "ratio last/first",
+                "max |difference|",
+                "error at t=200",
+            ],
+            rows,
+        ),
+    ]
     markdown = "\n".join(md)
     if write:
         C.write_result("layout", markdown, {"machine": info, "rows": rows})

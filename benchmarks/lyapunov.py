@@ -60,18 +60,26 @@ def benchmark(quick=False, write=True):
         print(rows[-1], flush=True)
 
     for k in (1, 2):
-        add(f"jaxpend tangent_lyapunov k={k}, batched",
+        add(
+            f"jaxpend tangent_lyapunov k={k}, batched",
             lambda k=k: jax.block_until_ready(
-                tangent_lyapunov(model, transient=transient, periods=periods, k=k).exponents[:, 0]),
-            n)
-    add("jaxpend two_trajectory_lyapunov, batched",
+                tangent_lyapunov(model, transient=transient, periods=periods, k=k).exponents[:, 0]
+            ),
+            n,
+        )
+    add(
+        "jaxpend two_trajectory_lyapunov, batched",
         lambda: jax.block_until_ready(
-            two_trajectory_lyapunov(model, transient=transient, periods=periods).lambda_max),
-        n)
+            two_trajectory_lyapunov(model, transient=transient, periods=periods).lambda_max
+        ),
+        n,
+    )
 
     def numba_run():
-        return _numba_rk4.rk4_lyapunov(A, 0.5, 0.0, transient, periods, 128, 1.0, 0.5,
-                                       C.PAPER["omega"])
+        return _numba_rk4.rk4_lyapunov(
+            A, 0.5, 0.0, transient, periods, 128, 1.0, 0.5, C.PAPER["omega"]
+        )
+
     add("numba RK4 tangent (128/period), parallel", numba_run, n)
 
     subset = np.array([1.35, 1.5] + list(np.linspace(1.0, 1.5, 2 if quick else 4)))
@@ -79,21 +87,32 @@ def benchmark(quick=False, write=True):
     start = time.perf_counter()
     lams = [paper_two_trajectory(a, t_end) for a in subset]
     per = (time.perf_counter() - start) / len(subset)
-    rows.append(["scipy odeint, paper's two-trajectory method, one at a time", per, lams[0],
-                 lams[1]])
+    rows.append(
+        ["scipy odeint, paper's two-trajectory method, one at a time", per, lams[0], lams[1]]
+    )
     print(rows[-1], flush=True)
     base = rows[0][1]
     for row in rows:
         row.append(row[1] / base)
-    md = [f"# Lyapunov: cost per point\n\n{C.machine_header(info)}\n",
-          f"Batch of {n} amplitudes in [1.0, 1.5], {transient} transient + {periods} "
-          "averaged drive periods; median of 3 after compiling (odeint: mean over "
-          f"{len(subset)} points). lambda_1 in 1/s.\n",
-          C.markdown_table(["method", "time per point, s", "lambda_1 at A=1.35",
-                            "lambda_1 at A=1.5", "cost / jaxpend k=1"], rows),
-          "\nThe paper's method regresses a separation that saturates at the attractor's "
-          "size, so at a periodic point it reports a small value rather than the negative "
-          "exponent (see the Lyapunov issue)."]
+    md = [
+        f"# Lyapunov: cost per point\n\n{C.machine_header(info)}\n",
+        f"Batch of {n} amplitudes in [1.0, 1.5], {transient} transient + {periods} "
+        "averaged drive periods; median of 3 after compiling (odeint: mean over "
+        f"{len(subset)} points). lambda_1 in 1/s.\n",
+        C.markdown_table(
+            [
+                "method",
+                "time per point, s",
+                "lambda_1 at A=1.35",
+                "lambda_1 at A=1.5",
+                "cost / jaxpend k=1",
+            ],
+            rows,
+        ),
+        "\nThe paper's method regresses a separation that saturates at the attractor's "
+        "size, so at a periodic point it reports a small value rather than the negative "
+        "exponent (see the Lyapunov issue).",
+    ]
     markdown = "\n".join(md)
     if write:
         C.write_result("lyapunov", markdown, {"machine": info, "rows": rows})

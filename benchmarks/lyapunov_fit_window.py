@@ -49,27 +49,40 @@ def main():
     second = odeint(f, [0.5 + EPS, 0.0], t)
     raw = np.abs(second[:, 0] - first[:, 0])
     wrapped = np.abs(np.mod(second[:, 0] - first[:, 0] + np.pi, 2 * np.pi) - np.pi)
-    print(f"# replica: odeint defaults, A={A}, eps={EPS}; separation at t = 0, 50, 100, 150, "
-          f"200 s: " + ", ".join(f"{raw[np.searchsorted(t, x) - (x == 200)]:.2e}"
-                                 for x in (0, 50, 100, 150, 200)))
+    print(
+        f"# replica: odeint defaults, A={A}, eps={EPS}; separation at t = 0, 50, 100, 150, "
+        f"200 s: "
+        + ", ".join(
+            f"{raw[np.searchsorted(t, x) - (x == 200)]:.2e}" for x in (0, 50, 100, 150, 200)
+        )
+    )
     print(f"# samples with separation exactly 0 (left out of every fit): {np.sum(raw == 0)}")
     windows = [(0, 200), (0, 50), (0, 100), (20, 120), (50, 150), (100, 200)]
-    print(f"{'window (s)':>12s} {'ln, raw':>9s} {'log10, raw':>11s} {'ln, wrapped':>12s} "
-          f"{'log10, wrapped':>15s}")
+    print(
+        f"{'window (s)':>12s} {'ln, raw':>9s} {'log10, raw':>11s} {'ln, wrapped':>12s} "
+        f"{'log10, wrapped':>15s}"
+    )
     for window in windows:
-        print(f"{str(window):>12s} {fit(t, raw, window, np.log):9.4f} "
-              f"{fit(t, raw, window, np.log10):11.4f} {fit(t, wrapped, window, np.log):12.4f} "
-              f"{fit(t, wrapped, window, np.log10):15.4f}")
+        print(
+            f"{str(window):>12s} {fit(t, raw, window, np.log):9.4f} "
+            f"{fit(t, raw, window, np.log10):11.4f} {fit(t, wrapped, window, np.log):12.4f} "
+            f"{fit(t, wrapped, window, np.log10):15.4f}"
+        )
     # The start is set by the integrator, not by eps: the same pair at tighter tolerances.
     for tol in (1e-10, 1e-12):
         a = odeint(f, [0.5, 0.0], t, rtol=tol, atol=tol)
         b = odeint(f, [0.5 + EPS, 0.0], t, rtol=tol, atol=tol)
         d = np.abs(b[:, 0] - a[:, 0])
-        print(f"# odeint rtol=atol={tol:g}: separation at t = 10, 50, 100 s: "
-              + ", ".join(f"{d[np.searchsorted(t, x)]:.1e}" for x in (10, 50, 100))
-              + f"; ln slope on [0, 50]: {fit(t, d, (0, 50), np.log):.3f}")
-    print("# (defaults: " + ", ".join(f"{raw[np.searchsorted(t, x)]:.1e}" for x in (10, 50, 100))
-          + f"; ln slope on [0, 50]: {fit(t, raw, (0, 50), np.log):.3f})")
+        print(
+            f"# odeint rtol=atol={tol:g}: separation at t = 10, 50, 100 s: "
+            + ", ".join(f"{d[np.searchsorted(t, x)]:.1e}" for x in (10, 50, 100))
+            + f"; ln slope on [0, 50]: {fit(t, d, (0, 50), np.log):.3f}"
+        )
+    print(
+        "# (defaults: "
+        + ", ".join(f"{raw[np.searchsorted(t, x)]:.1e}" for x in (10, 50, 100))
+        + f"; ln slope on [0, 50]: {fit(t, raw, (0, 50), np.log):.3f})"
+    )
     ends = np.linspace(10, 200, 191)
     slopes = np.array([fit(t, raw, (0, end), np.log) for end in ends])
 
@@ -77,14 +90,25 @@ def main():
     converged = tangent_lyapunov(model, periods=4000, transient=200, history=True)
     finite_window = tangent_lyapunov(model, periods=21, transient=0, history=True)
     lam = float(converged.lambda_max)
-    print(f"# tangent lambda_1, 4000 periods after 200: {lam:.5f} 1/s "
-          f"(sum {float(converged.exponents.sum()):+.6f}, -beta = -0.5)")
-    print(f"# finite-time tangent lambda_1 over [0, {21 * 2 * np.pi / OMEGA:.0f}] s from "
-          f"(0.5, 0): {float(finite_window.history[-1, 0]):.4f} 1/s")
+    print(
+        f"# tangent lambda_1, 4000 periods after 200: {lam:.5f} 1/s "
+        f"(sum {float(converged.exponents.sum()):+.6f}, -beta = -0.5)"
+    )
+    print(
+        f"# finite-time tangent lambda_1 over [0, {21 * 2 * np.pi / OMEGA:.0f}] s from "
+        f"(0.5, 0): {float(finite_window.history[-1, 0]):.4f} 1/s"
+    )
     print(f"# paper's 0.0613 x ln 10 = {PAPER_LAMBDA * np.log(10):.4f}")
     os.makedirs(os.path.dirname(FIGURE), exist_ok=True)
-    plot_fit_window(FIGURE, t, wrapped, windows=[(0, 200), (0, 100), (50, 150)],
-                    lambda_reference=lam, paper_lambda=PAPER_LAMBDA, slope_grid=(ends, slopes))
+    plot_fit_window(
+        FIGURE,
+        t,
+        wrapped,
+        windows=[(0, 200), (0, 100), (50, 150)],
+        lambda_reference=lam,
+        paper_lambda=PAPER_LAMBDA,
+        slope_grid=(ends, slopes),
+    )
     print(f"wrote {os.path.relpath(FIGURE)}")
 
     # The convergence figure, as `jaxpend paper` draws it: the paper's pair and fit (here
@@ -95,13 +119,23 @@ def main():
 
     paper = paper_lyapunov(model)
     pair = two_trajectory_lyapunov(model, periods=4000, transient=200, history=True)
-    print(f"# jaxpend paper_lyapunov (adaptive Dopri8, 1e-12, ln, unwrapped, [0, 200] s): "
-          f"{float(paper.slope):.4f} 1/s; renormalised pair: {float(pair.lambda_max):.5f}")
-    plot_convergence(CONVERGENCE, converged.history, 2 * np.pi / OMEGA, transient=200,
-                     two_trajectory=pair.history,
-                     paper_fit={"t": paper.ts, "separation": paper.separation,
-                                "slope": float(paper.slope),
-                                "intercept": float(paper.intercept)})
+    print(
+        f"# jaxpend paper_lyapunov (adaptive Dopri8, 1e-12, ln, unwrapped, [0, 200] s): "
+        f"{float(paper.slope):.4f} 1/s; renormalised pair: {float(pair.lambda_max):.5f}"
+    )
+    plot_convergence(
+        CONVERGENCE,
+        converged.history,
+        2 * np.pi / OMEGA,
+        transient=200,
+        two_trajectory=pair.history,
+        paper_fit={
+            "t": paper.ts,
+            "separation": paper.separation,
+            "slope": float(paper.slope),
+            "intercept": float(paper.intercept),
+        },
+    )
     print(f"wrote {os.path.relpath(CONVERGENCE)}")
 
 

@@ -54,8 +54,9 @@ def rk4_lyapunov(A, omega, theta0, v0, *, transient, periods, steps_per_period):
     def field(t, s):
         theta, a1, b1, a2, b2 = s[0], s[2], s[3], s[4], s[5]
         c = -(G / L) * jnp.cos(theta)  # d(dv/dt)/d(theta): the hand-written Jacobian
-        return jnp.concatenate([state_field(t, s[:2]),
-                                jnp.stack([b1, c * a1 - BETA * b1, b2, c * a2 - BETA * b2])])
+        return jnp.concatenate(
+            [state_field(t, s[:2]), jnp.stack([b1, c * a1 - BETA * b1, b2, c * a2 - BETA * b2])]
+        )
 
     def rk4_period(f, s, t0):
         def step(j, s):
@@ -84,8 +85,9 @@ def rk4_lyapunov(A, omega, theta0, v0, *, transient, periods, steps_per_period):
     y = jnp.stack([theta0 * one, v0 * one])
     y = jax.lax.fori_loop(0, transient, lambda k, y: rk4_period(state_field, y, k * T), y)
     s = jnp.concatenate([y, jnp.stack([one, 0 * one, 0 * one, one])])
-    (s, logs), _ = jax.lax.scan(one_period, (s, jnp.zeros((2,) + A.shape)),
-                                transient + jnp.arange(periods, dtype=A.dtype))
+    (s, logs), _ = jax.lax.scan(
+        one_period, (s, jnp.zeros((2,) + A.shape)), transient + jnp.arange(periods, dtype=A.dtype)
+    )
     return logs / (periods * T), s[:2]
 
 
@@ -125,8 +127,10 @@ def main():
     model, (theta0, v0) = grid.model_and_state()
     y0 = jnp.stack([jnp.asarray(theta0), jnp.asarray(v0)])
     A, omega = jnp.asarray(grid.flat_values("A")), jnp.asarray(grid.flat_values("omega"))
-    print(f"# {n}x{n} grid, transient {args.transient}, periods {args.periods}; "
-          f"devices {jax.devices()}; float64")
+    print(
+        f"# {n}x{n} grid, transient {args.transient}, periods {args.periods}; "
+        f"devices {jax.devices()}; float64"
+    )
 
     kernel = jax.jit(LyapunovMapKernel(periods=args.periods, transient=args.transient))
     first_kernel, t_kernel = median_time(lambda: kernel(model, y0), args.repeats)
@@ -139,46 +143,72 @@ def main():
 
     rows = [("jaxpend kernel (Dopri8, 32 steps)", first_kernel, t_kernel, None, lam_jaxpend)]
     for steps in (32, 104):
-        fn = jax.jit(lambda A, w, steps=steps: rk4_lyapunov(
-            A, w, 0.5, 0.0, transient=args.transient, periods=args.periods,
-            steps_per_period=steps))
+        fn = jax.jit(
+            lambda A, w, steps=steps: rk4_lyapunov(
+                A,
+                w,
+                0.5,
+                0.0,
+                transient=args.transient,
+                periods=args.periods,
+                steps_per_period=steps,
+            )
+        )
         first_rk4, t_rk4 = median_time(lambda fn=fn: fn(A, omega), args.repeats)
         lam, _ = fn(A, omega)
         _, state = fn(jnp.asarray([a_check]), jnp.asarray([w_check]))
         error = float(np.max(np.abs(np.asarray(state)[:, 0] - reference)))
-        rows.append((f"rk4 by hand, {steps} steps", first_rk4, t_rk4, error,
-                     np.asarray(lam[0])))
+        rows.append((f"rk4 by hand, {steps} steps", first_rk4, t_rk4, error, np.asarray(lam[0])))
     # jaxpend's error on the same member
     from jaxpend import stroboscope
     from jaxpend._models import DampedDrivenPendulum
 
-    sec = stroboscope(DampedDrivenPendulum(A=a_check, omega=w_check), transient=args.transient
-                      + args.periods - 1, samples=2)
+    sec = stroboscope(
+        DampedDrivenPendulum(A=a_check, omega=w_check),
+        transient=args.transient + args.periods - 1,
+        samples=2,
+    )
     state = np.array([float(sec.theta[1]), float(sec.v[1])])
     wrapped = np.mod(reference[0] + np.pi, 2 * np.pi) - np.pi
     error = float(max(abs(state[0] - wrapped), abs(state[1] - reference[1])))
     rows[0] = (*rows[0][:3], error, rows[0][4])
 
     periodic = lam_jaxpend < -0.01
-    print(f"{'method':36s} {'1st call s':>10s} {'time s':>8s} {'ms/point':>9s} "
-          f"{'state err':>10s} {'max|dl1| periodic':>18s} {'sign agree':>10s}")
+    print(
+        f"{'method':36s} {'1st call s':>10s} {'time s':>8s} {'ms/point':>9s} "
+        f"{'state err':>10s} {'max|dl1| periodic':>18s} {'sign agree':>10s}"
+    )
     for name, first, t, error, lam in rows:
         dl = float(np.max(np.abs(lam[periodic] - lam_jaxpend[periodic])))
         clear = np.abs(lam_jaxpend) > 0.01
         agree = float(np.mean(np.sign(lam[clear]) == np.sign(lam_jaxpend[clear])))
-        print(f"{name:36s} {first:10.2f} {t:8.2f} {1e3 * t / grid.size:9.2f} {error:10.2e} "
-              f"{dl:18.2e} {agree:10.3f}")
+        print(
+            f"{name:36s} {first:10.2f} {t:8.2f} {1e3 * t / grid.size:9.2f} {error:10.2e} "
+            f"{dl:18.2e} {agree:10.3f}"
+        )
 
     if not args.no_cli:
         with tempfile.TemporaryDirectory() as directory:
-            command = [os.path.join(os.path.dirname(sys.executable), "jaxpend"), "lyapunov-map",
-                       "--A", f"1.0:1.6:{n}", "--omega", f"0.5:0.9:{n}", "--periods",
-                       str(args.periods), "--transient", str(args.transient), "--quiet",
-                       "--out", os.path.join(directory, "map.npz")]
+            command = [
+                os.path.join(os.path.dirname(sys.executable), "jaxpend"),
+                "lyapunov-map",
+                "--A",
+                f"1.0:1.6:{n}",
+                "--omega",
+                f"0.5:0.9:{n}",
+                "--periods",
+                str(args.periods),
+                "--transient",
+                str(args.transient),
+                "--quiet",
+                "--out",
+                os.path.join(directory, "map.npz"),
+            ]
             start = time.perf_counter()
             subprocess.run(command, check=True, capture_output=True)
-            print(f"{'jaxpend lyapunov-map (whole process)':36s} "
-                  f"{time.perf_counter() - start:10.2f}")
+            print(
+                f"{'jaxpend lyapunov-map (whole process)':36s} {time.perf_counter() - start:10.2f}"
+            )
 
 
 if __name__ == "__main__":

@@ -35,8 +35,15 @@ def worker(n, transient, samples, precision, chunk_size):
 
     def sweep(size):
         grid = Grid({"A": np.linspace(1.0, 1.5, size)})
-        return sweep_orbits(grid, transient=transient, samples=samples, keep_samples=False,
-                            precision=precision, chunk_size=chunk_size, quiet=True)
+        return sweep_orbits(
+            grid,
+            transient=transient,
+            samples=samples,
+            keep_samples=False,
+            precision=precision,
+            chunk_size=chunk_size,
+            quiet=True,
+        )
 
     outputs = {"period": ((), np.int32)}
     chunk = plan_chunk_size(n, outputs, chunk_size=chunk_size) if chunk_size is None else chunk_size
@@ -48,11 +55,18 @@ def worker(n, transient, samples, precision, chunk_size):
     elapsed = time.perf_counter() - start
     rss_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     periods = np.asarray(out.period)
-    return {"n": n, "time_s": elapsed, "peak_rss_bytes": rss_peak,
-            "rss_after_warmup_bytes": rss_before, "compiles_in_timed_run": counts["compiles"],
-            "chunk": int(chunk), "devices": [str(d) for d in jax.devices()],
-            "steps": n * (transient + samples) * 32,
-            "period1_fraction": float(np.mean(periods == 1)), "precision": precision}
+    return {
+        "n": n,
+        "time_s": elapsed,
+        "peak_rss_bytes": rss_peak,
+        "rss_after_warmup_bytes": rss_before,
+        "compiles_in_timed_run": counts["compiles"],
+        "chunk": int(chunk),
+        "devices": [str(d) for d in jax.devices()],
+        "steps": n * (transient + samples) * 32,
+        "period1_fraction": float(np.mean(periods == 1)),
+        "precision": precision,
+    }
 
 
 def benchmark(quick=False, write=True, gpu=False):
@@ -68,31 +82,71 @@ def benchmark(quick=False, write=True, gpu=False):
         for devices in devices_list:
             sizes = ns if devices == devices_list[0] else [n for n in ns if n == 100000]
             for n in sizes:
-                env = {} if gpu else {
-                    "XLA_FLAGS": f"--xla_force_host_platform_device_count={devices}",
-                    "JAX_PLATFORMS": "cpu"}
-                _, r = C.run_worker(SCRIPT, ["--worker", "--n", str(n), "--transient",
-                                             str(transient), "--samples", str(samples),
-                                             "--precision", precision], env=env)
+                env = (
+                    {}
+                    if gpu
+                    else {
+                        "XLA_FLAGS": f"--xla_force_host_platform_device_count={devices}",
+                        "JAX_PLATFORMS": "cpu",
+                    }
+                )
+                _, r = C.run_worker(
+                    SCRIPT,
+                    [
+                        "--worker",
+                        "--n",
+                        str(n),
+                        "--transient",
+                        str(transient),
+                        "--samples",
+                        str(samples),
+                        "--precision",
+                        precision,
+                    ],
+                    env=env,
+                )
                 r["n_devices"] = len(r["devices"])
                 data.append(r)
-                rows.append([precision, r["n_devices"], n, r["chunk"], r["time_s"],
-                             r["time_s"] / n * 1e6, r["steps"] / r["time_s"],
-                             r["peak_rss_bytes"] / 2**20,
-                             (r["peak_rss_bytes"] - r["rss_after_warmup_bytes"]) / 2**20,
-                             r["compiles_in_timed_run"]])
+                rows.append(
+                    [
+                        precision,
+                        r["n_devices"],
+                        n,
+                        r["chunk"],
+                        r["time_s"],
+                        r["time_s"] / n * 1e6,
+                        r["steps"] / r["time_s"],
+                        r["peak_rss_bytes"] / 2**20,
+                        (r["peak_rss_bytes"] - r["rss_after_warmup_bytes"]) / 2**20,
+                        r["compiles_in_timed_run"],
+                    ]
+                )
                 print(rows[-1], flush=True)
-    md = [f"# Scaling: stroboscopic sweeps, time and peak memory against N\n\n"
-          f"{C.machine_header(info)}\n",
-          f"sweep_orbits over N amplitudes, {transient} + {samples} drive periods of Dopri8 at "
-          "32 steps per period; one process per N; peak RSS from ru_maxrss; growth = peak "
-          "minus the peak after the one-chunk warm-up. "
-          + ("" if gpu else "No GPU was lent to this task: CPU only (`--gpu` runs to 1e7).")
-          + "\n",
-          C.markdown_table(["precision", "devices", "N", "chunk", "time, s", "per point, us",
-                            "trajectory-steps/s", "peak RSS, MiB", "growth, MiB",
-                            "compiles in timed run"], rows),
-          "\n![scaling](scaling.png)\n"]
+    md = [
+        f"# Scaling: stroboscopic sweeps, time and peak memory against N\n\n"
+        f"{C.machine_header(info)}\n",
+        f"sweep_orbits over N amplitudes, {transient} + {samples} drive periods of Dopri8 at "
+        "32 steps per period; one process per N; peak RSS from ru_maxrss; growth = peak "
+        "minus the peak after the one-chunk warm-up. "
+        + ("" if gpu else "No GPU was lent to this task: CPU only (`--gpu` runs to 1e7).")
+        + "\n",
+        C.markdown_table(
+            [
+                "precision",
+                "devices",
+                "N",
+                "chunk",
+                "time, s",
+                "per point, us",
+                "trajectory-steps/s",
+                "peak RSS, MiB",
+                "growth, MiB",
+                "compiles in timed run",
+            ],
+            rows,
+        ),
+        "\n![scaling](scaling.png)\n",
+    ]
     markdown = "\n".join(md)
     if write:
         C.write_result("scaling", markdown, {"machine": info, "rows": data})
@@ -109,8 +163,10 @@ def plot(data, path):
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
     keys = sorted({(r["precision"], r["n_devices"]) for r in data})
     for precision, devices in keys:
-        rs = sorted((r for r in data if (r["precision"], r["n_devices"]) == (precision, devices)),
-                    key=lambda r: r["n"])
+        rs = sorted(
+            (r for r in data if (r["precision"], r["n_devices"]) == (precision, devices)),
+            key=lambda r: r["n"],
+        )
         if len(rs) < 2:
             continue
         n = np.array([r["n"] for r in rs])
@@ -146,7 +202,10 @@ if __name__ == "__main__":
     parser.add_argument("--chunk-size", type=int, default=None)
     args = parser.parse_args()
     if args.worker:
-        print(json.dumps(worker(args.n, args.transient, args.samples, args.precision,
-                                args.chunk_size)))
+        print(
+            json.dumps(
+                worker(args.n, args.transient, args.samples, args.precision, args.chunk_size)
+            )
+        )
     else:
         print(benchmark(quick=args.quick, gpu=args.gpu)["markdown"])

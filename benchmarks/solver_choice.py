@@ -51,9 +51,11 @@ def benchmark(quick=False, write=True):
     fixed = [(DEFAULT_SOLVER, "Dopri8", s) for s in (16, 24, 32)]
     fixed += [(diffrax.Tsit5(), "Tsit5", s) for s in ((64, 128) if quick else (32, 64, 128, 256))]
     for solver, name, spp in fixed:
+
         def fn(solver=solver, spp=spp):
             sol = jaxpend.simulate(model, ts=[C.T1], solver=solver, steps_per_period=spp)
             return jax.block_until_ready(sol.ys)[:, -1, :], sol.stats["num_steps"]
+
         record("fixed steps, batched", f"{name} {spp}/period", fn)
 
     # 2. Adaptive per member (vmap of diffeqsolve inside simulate).
@@ -63,9 +65,11 @@ def benchmark(quick=False, write=True):
             controller = diffrax.PIDController(rtol=rtol, atol=rtol)
 
             def fn(solver=solver, controller=controller):
-                sol = jaxpend.simulate(model, ts=[C.T1], solver=solver,
-                                       stepsize_controller=controller)
+                sol = jaxpend.simulate(
+                    model, ts=[C.T1], solver=solver, stepsize_controller=controller
+                )
                 return jax.block_until_ready(sol.ys)[:, -1, :], sol.stats["num_steps"]
+
             record("adaptive, per member (vmap)", f"{name} rtol {rtol:g}", fn)
 
     # 3. One adaptive step shared by the batched state.
@@ -74,16 +78,24 @@ def benchmark(quick=False, write=True):
         m = jaxpend.DampedDrivenPendulum(A=A_batch)
         y0 = jnp.stack([jnp.full(A_batch.shape, 0.5), jnp.zeros(A_batch.shape)])
         sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(m), diffrax.Tsit5(), 0.0, C.T1, 0.01, y0,
+            diffrax.ODETerm(m),
+            diffrax.Tsit5(),
+            0.0,
+            C.T1,
+            0.01,
+            y0,
             saveat=diffrax.SaveAt(t1=True),
             stepsize_controller=diffrax.PIDController(rtol=rtol, atol=rtol),
-            max_steps=100_000)
+            max_steps=100_000,
+        )
         return sol.ys[-1].T, sol.stats["num_steps"]
 
     for rtol in rtols:
+
         def fn(rtol=rtol):
             out = shared(jnp.asarray(A), rtol)
             return jax.block_until_ready(out[0]), out[1]
+
         record("adaptive, one step shared by the batch", f"Tsit5 rtol {rtol:g}", fn)
 
     # Independence: the A = 1.5 member alone and in a batch of 100 (others in [1, 1.5)).
@@ -96,29 +108,37 @@ def benchmark(quick=False, write=True):
         return np.asarray(sol.ys[0, -1, 0])
 
     def theta_member(a):
-        sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=a), ts=[C.T1],
-                               stepsize_controller=diffrax.PIDController(rtol=1e-8, atol=1e-8))
+        sol = jaxpend.simulate(
+            jaxpend.DampedDrivenPendulum(A=a),
+            ts=[C.T1],
+            stepsize_controller=diffrax.PIDController(rtol=1e-8, atol=1e-8),
+        )
         return np.asarray(sol.ys[0, -1, 0])
 
     def theta_shared(a):
         return np.asarray(shared(a, 1e-8)[0][0, 0])
 
-    for name, f in (("fixed steps, batched (Dopri8 32/period)", theta_fixed),
-                    ("adaptive, per member (Dopri8 rtol 1e-8)", theta_member),
-                    ("adaptive, one shared step (Tsit5 rtol 1e-8)", theta_shared)):
+    for name, f in (
+        ("fixed steps, batched (Dopri8 32/period)", theta_fixed),
+        ("adaptive, per member (Dopri8 rtol 1e-8)", theta_member),
+        ("adaptive, one shared step (Tsit5 rtol 1e-8)", theta_shared),
+    ):
         a, b = float(f(alone)), float(f(batch))
         coupling.append([name, a, b, abs(a - b)])
         print(coupling[-1], flush=True)
 
-    md = [f"# Solver choice: fixed steps vs adaptive (batch of N = {n})\n\n"
-          f"{C.machine_header(info)}\n",
-          "Error: max |y(200) - DOP853(rtol 1e-13)| on up to 8 members of the period-1 "
-          "window A in [1.30, 1.40]; time: median of 3 after compiling.\n",
-          C.markdown_table(["method", "setting", "time, s", "per trajectory, s",
-                            "error at t=200", "mean steps"], rows),
-          "\n## Independence: theta(200) of the A = 1.5 member, alone and in a batch of 100\n",
-          C.markdown_table(["method", "alone, rad", "in batch, rad", "difference, rad"],
-                           coupling)]
+    md = [
+        f"# Solver choice: fixed steps vs adaptive (batch of N = {n})\n\n"
+        f"{C.machine_header(info)}\n",
+        "Error: max |y(200) - DOP853(rtol 1e-13)| on up to 8 members of the period-1 "
+        "window A in [1.30, 1.40]; time: median of 3 after compiling.\n",
+        C.markdown_table(
+            ["method", "setting", "time, s", "per trajectory, s", "error at t=200", "mean steps"],
+            rows,
+        ),
+        "\n## Independence: theta(200) of the A = 1.5 member, alone and in a batch of 100\n",
+        C.markdown_table(["method", "alone, rad", "in batch, rad", "difference, rad"], coupling),
+    ]
     markdown = "\n".join(md)
     data = {"machine": info, "n": n, "rows": rows, "coupling": coupling}
     if write:

@@ -54,8 +54,11 @@ def jaxpend_worker(ns, configs, devices, repeats, cache):
     from jaxpend._stepping import DEFAULT_SOLVER
 
     import_s = time.perf_counter() - start
-    solvers = {"dopri8": DEFAULT_SOLVER, "dopri8-diffrax": diffrax.Dopri8(),
-               "tsit5": diffrax.Tsit5()}
+    solvers = {
+        "dopri8": DEFAULT_SOLVER,
+        "dopri8-diffrax": diffrax.Dopri8(),
+        "tsit5": diffrax.Tsit5(),
+    }
     devs = jax.devices()[:devices]
     sharding = NamedSharding(Mesh(np.array(devs), ("batch",)), PartitionSpec("batch"))
     records = []
@@ -74,8 +77,9 @@ def jaxpend_worker(ns, configs, devices, repeats, cache):
             solver = solvers[name]
 
             def run():
-                sol = jaxpend.simulate(model, y0, 0.0, C.T1, ts=[C.T1], solver=solver,
-                                       steps_per_period=spp)
+                sol = jaxpend.simulate(
+                    model, y0, 0.0, C.T1, ts=[C.T1], solver=solver, steps_per_period=spp
+                )
                 return jax.block_until_ready(sol.ys)
 
             t0 = time.perf_counter()
@@ -83,12 +87,24 @@ def jaxpend_worker(ns, configs, devices, repeats, cache):
             first = time.perf_counter() - t0
             median = C.median_time(run, repeats=repeats, warmup=0) if repeats else None
             final = np.asarray(ys)[:n, -1, :]
-            records.append({"method": f"jaxpend {name}/{spp}", "solver": name, "spp": spp,
-                            "n": n, "devices": len(devs), "first_call_s": first,
-                            "time_s": median,
-                            "final_checked": final[C.check_indices(n)].tolist()})
-    return {"import_s": import_s, "records": records, "compile_counts": counts,
-            "devices": [str(d) for d in devs]}
+            records.append(
+                {
+                    "method": f"jaxpend {name}/{spp}",
+                    "solver": name,
+                    "spp": spp,
+                    "n": n,
+                    "devices": len(devs),
+                    "first_call_s": first,
+                    "time_s": median,
+                    "final_checked": final[C.check_indices(n)].tolist(),
+                }
+            )
+    return {
+        "import_s": import_s,
+        "records": records,
+        "compile_counts": counts,
+        "devices": [str(d) for d in devs],
+    }
 
 
 def numba_worker(ns, spps, repeats):
@@ -104,13 +120,30 @@ def numba_worker(ns, spps, repeats):
         A = C.amplitudes(n)
         for spp in spps:
             final = _numba_rk4.final_state(A, steps_per_period=spp)
-            median = C.median_time(lambda: _numba_rk4.final_state(A, steps_per_period=spp),
-                                   repeats=repeats, warmup=0) if repeats else None
-            records.append({"method": f"numba RK4/{spp}", "spp": spp, "n": n,
-                            "time_s": median,
-                            "final_checked": final[C.check_indices(n)].tolist()})
-    return {"import_s": import_s, "compile_s": compile_s, "records": records,
-            "threads": __import__("numba").config.NUMBA_NUM_THREADS}
+            median = (
+                C.median_time(
+                    lambda: _numba_rk4.final_state(A, steps_per_period=spp),
+                    repeats=repeats,
+                    warmup=0,
+                )
+                if repeats
+                else None
+            )
+            records.append(
+                {
+                    "method": f"numba RK4/{spp}",
+                    "spp": spp,
+                    "n": n,
+                    "time_s": median,
+                    "final_checked": final[C.check_indices(n)].tolist(),
+                }
+            )
+    return {
+        "import_s": import_s,
+        "compile_s": compile_s,
+        "records": records,
+        "threads": __import__("numba").config.NUMBA_NUM_THREADS,
+    }
 
 
 def scipy_one_at_a_time(method, n_subset, with_error=True, **kw):
@@ -155,21 +188,40 @@ def _with_errors(result):
 
 
 def run_jaxpend(ns, configs, devices=1, repeats=3, cache=None):
-    args = ["--worker", "jaxpend", "--n", ",".join(map(str, ns)),
-            "--configs", ",".join(f"{s}:{p}" for s, p in configs),
-            "--devices", str(devices), "--repeats", str(repeats)]
+    args = [
+        "--worker",
+        "jaxpend",
+        "--n",
+        ",".join(map(str, ns)),
+        "--configs",
+        ",".join(f"{s}:{p}" for s, p in configs),
+        "--devices",
+        str(devices),
+        "--repeats",
+        str(repeats),
+    ]
     if cache:
         args += ["--cache", cache]
-    env = {"XLA_FLAGS": f"--xla_force_host_platform_device_count={devices}",
-           "JAX_PLATFORMS": "cpu"}
+    env = {"XLA_FLAGS": f"--xla_force_host_platform_device_count={devices}", "JAX_PLATFORMS": "cpu"}
     return _with_errors(C.run_worker(SCRIPT, args, env=env))
 
 
 def run_numba(ns, spps, repeats=3):
-    return _with_errors(C.run_worker(SCRIPT, ["--worker", "numba", "--n",
-                                              ",".join(map(str, ns)), "--spps",
-                                              ",".join(map(str, spps)),
-                                              "--repeats", str(repeats)]))
+    return _with_errors(
+        C.run_worker(
+            SCRIPT,
+            [
+                "--worker",
+                "numba",
+                "--n",
+                ",".join(map(str, ns)),
+                "--spps",
+                ",".join(map(str, spps)),
+                "--repeats",
+                str(repeats),
+            ],
+        )
+    )
 
 
 def interpolate_time(points, error):
@@ -221,32 +273,53 @@ def benchmark(quick=False, write=True):
 
     # (1) Work-precision. jaxpend and numba per trajectory in a batch of wp_n; scipy one
     # at a time (its per-trajectory cost does not depend on N).
-    jx_configs = ([("dopri8", s) for s in (12, 16, 24, 32)] if quick else
-                  [("dopri8", s) for s in (12, 16, 20, 24, 32, 48)]
-                  + [("tsit5", s) for s in (32, 64, 128, 256)])
+    jx_configs = (
+        [("dopri8", s) for s in (12, 16, 24, 32)]
+        if quick
+        else [("dopri8", s) for s in (12, 16, 20, 24, 32, 48)]
+        + [("tsit5", s) for s in (32, 64, 128, 256)]
+    )
     _, jx = run_jaxpend([wp_n], jx_configs)
     nb_spps = (128, 256, 512) if quick else (64, 128, 256, 512, 1024)
     # numba's cost per trajectory is that of its loop body, independent of N (checked in
     # section 2), so its curve is measured on a smaller batch to keep the run short.
     _, nb = run_numba([min(wp_n, 2000)], nb_spps, repeats=1)
-    wp = {"jaxpend Dopri8": [], "jaxpend Tsit5": [], "numba RK4": [], "scipy odeint": [],
-          "scipy odeint (paper, 20000 samples)": [], "scipy solve_ivp RK45": [],
-          "scipy solve_ivp DOP853": []}
+    wp = {
+        "jaxpend Dopri8": [],
+        "jaxpend Tsit5": [],
+        "numba RK4": [],
+        "scipy odeint": [],
+        "scipy odeint (paper, 20000 samples)": [],
+        "scipy solve_ivp RK45": [],
+        "scipy solve_ivp DOP853": [],
+    }
     for r in jx["records"]:
         key = "jaxpend Dopri8" if r["solver"] == "dopri8" else "jaxpend Tsit5"
-        wp[key].append({"label": f"{r['spp']}/period", "error": r["error"],
-                        "time_per_traj_s": r["time_s"] / r["n"]})
+        wp[key].append(
+            {
+                "label": f"{r['spp']}/period",
+                "error": r["error"],
+                "time_per_traj_s": r["time_s"] / r["n"],
+            }
+        )
     for r in nb["records"]:
-        wp["numba RK4"].append({"label": f"{r['spp']}/period", "error": r["error"],
-                                "time_per_traj_s": r["time_s"] / r["n"]})
-    scipy_runs = [("scipy odeint (paper, 20000 samples)", "odeint-paper", {}),
-                  ("scipy odeint", "odeint", {})]
-    for rtol in ((1e-6, 1e-10) if quick else (1e-6, 1e-10, 1e-12)):
+        wp["numba RK4"].append(
+            {
+                "label": f"{r['spp']}/period",
+                "error": r["error"],
+                "time_per_traj_s": r["time_s"] / r["n"],
+            }
+        )
+    scipy_runs = [
+        ("scipy odeint (paper, 20000 samples)", "odeint-paper", {}),
+        ("scipy odeint", "odeint", {}),
+    ]
+    for rtol in (1e-6, 1e-10) if quick else (1e-6, 1e-10, 1e-12):
         scipy_runs.append(("scipy odeint", "odeint", {"rtol": rtol, "atol": rtol}))
     scipy_runs.append(("scipy solve_ivp RK45", "RK45", {}))
-    for rtol in ((1e-8,) if quick else (1e-6, 1e-8, 1e-10)):
+    for rtol in (1e-8,) if quick else (1e-6, 1e-8, 1e-10):
         scipy_runs.append(("scipy solve_ivp RK45", "RK45", {"rtol": rtol, "atol": rtol}))
-    for rtol in ((1e-8,) if quick else (1e-6, 1e-8, 1e-10, 1e-12)):
+    for rtol in (1e-8,) if quick else (1e-6, 1e-8, 1e-10, 1e-12):
         scipy_runs.append(("scipy solve_ivp DOP853", "DOP853", {"rtol": rtol, "atol": rtol}))
     for key, method, kw in scipy_runs:
         per, err = scipy_one_at_a_time(method, subset, **kw)
@@ -265,8 +338,11 @@ def benchmark(quick=False, write=True):
         _, out = run_jaxpend(ns, [("dopri8", 32)], devices=devices, repeats=2 if quick else 3)
         for r in out["records"]:
             by_n.setdefault(r["n"], {})[f"jaxpend x{devices}"] = r
-    nb_match = min((p for p in wp["numba RK4"] if p["error"] <= default["error"]),
-                   key=lambda p: p["time_per_traj_s"], default=None)
+    nb_match = min(
+        (p for p in wp["numba RK4"] if p["error"] <= default["error"]),
+        key=lambda p: p["time_per_traj_s"],
+        default=None,
+    )
     nb_spp = int(nb_match["label"].split("/")[0]) if nb_match else max(nb_spps)
     nb_ns = [n for n in ns if n <= 10000]
     _, nbn = run_numba(nb_ns, [nb_spp], repeats=1)
@@ -279,81 +355,154 @@ def benchmark(quick=False, write=True):
             big = max(nb_by_n)
             nb_t, nb_note = nb_by_n[big]["time_s"] * n / big, f"scaled from N={big}"
         od = odeint_paper["time_per_traj_s"] * n
-        rows_n.append([n, j1["time_s"], j2["time_s"], j1["error"], nb_t, nb_note,
-                       od, od / min(j1["time_s"], j2["time_s"]),
-                       nb_t / min(j1["time_s"], j2["time_s"])])
+        rows_n.append(
+            [
+                n,
+                j1["time_s"],
+                j2["time_s"],
+                j1["error"],
+                nb_t,
+                nb_note,
+                od,
+                od / min(j1["time_s"], j2["time_s"]),
+                nb_t / min(j1["time_s"], j2["time_s"]),
+            ]
+        )
     data["time_vs_n"] = rows_n
     data["numba_matched_spp"] = nb_spp
 
     # (3) Targets as whole processes (import, tracing and compilation included).
     n_target = 20000
     # The fastest Dopri8 setting at least as accurate as odeint (the paper's call).
-    match_spp = min((int(p["label"].split("/")[0]) for p in wp["jaxpend Dopri8"]
-                     if p["error"] <= odeint_paper["error"]), default=32)
+    match_spp = min(
+        (
+            int(p["label"].split("/")[0])
+            for p in wp["jaxpend Dopri8"]
+            if p["error"] <= odeint_paper["error"]
+        ),
+        default=32,
+    )
     whole = {}
     for devices in (1, 2):
         for spp in sorted({32, match_spp}, reverse=True):
             cache = tempfile.mkdtemp(prefix="jaxpend-bench-cache-")
             for state in ("cold cache", "warm cache"):
-                wall, out = run_jaxpend([n_target], [("dopri8", spp)], devices=devices,
-                                        repeats=0, cache=cache)
+                wall, out = run_jaxpend(
+                    [n_target], [("dopri8", spp)], devices=devices, repeats=0, cache=cache
+                )
                 whole[f"Dopri8/{spp}, {devices} device(s), {state}"] = {
-                    "wall_s": wall, "error": out["records"][0]["error"],
-                    "import_s": out["import_s"], "compile_counts": out["compile_counts"]}
-    sc_wall, sc = C.run_worker(SCRIPT, ["--worker", "scipy", "--n", str(n_target),
-                                        "--subset", str(subset), "--method", "odeint-paper"])
+                    "wall_s": wall,
+                    "error": out["records"][0]["error"],
+                    "import_s": out["import_s"],
+                    "compile_counts": out["compile_counts"],
+                }
+    sc_wall, sc = C.run_worker(
+        SCRIPT,
+        [
+            "--worker",
+            "scipy",
+            "--n",
+            str(n_target),
+            "--subset",
+            str(subset),
+            "--method",
+            "odeint-paper",
+        ],
+    )
     odeint_whole = sc_wall + (n_target - subset) * sc["per_trajectory_s"]
     sc["error"] = odeint_paper["error"]  # same call, same members, measured in section 1
     nb_wall, _ = run_numba([n_target], [nb_spp], repeats=0)
-    data["whole_process"] = {"jaxpend": whole, "odeint_paper_s": odeint_whole,
-                             "odeint_error": sc["error"], "numba_s": nb_wall,
-                             "numba_spp": nb_spp}
+    data["whole_process"] = {
+        "jaxpend": whole,
+        "odeint_paper_s": odeint_whole,
+        "odeint_error": sc["error"],
+        "numba_s": nb_wall,
+        "numba_spp": nb_spp,
+    }
 
     # Matched accuracy along the curves: time per trajectory at jaxpend's default error
     # and at odeint's (paper) error.
     matched = []
-    for target_name, target in (("jaxpend default", default["error"]),
-                                ("odeint (paper)", odeint_paper["error"])):
+    for target_name, target in (
+        ("jaxpend default", default["error"]),
+        ("odeint (paper)", odeint_paper["error"]),
+    ):
         row = [target_name, target]
         for key in ("jaxpend Dopri8", "numba RK4", "scipy odeint", "scipy solve_ivp DOP853"):
             row.append(interpolate_time(wp[key], target))
         matched.append(row)
     data["matched"] = matched
 
-    md = [f"# Trajectories: paper problem, state at t = 200\n\n{C.machine_header(info)}\n",
-          "Error: max |y(200) - DOP853(rtol 1e-13)| over theta and theta' on up to 8 "
-          "members of the period-1 window A in [1.30, 1.40]. jaxpend and numba: time per "
-          f"trajectory in a batch of N = {wp_n} (numba: {min(wp_n, 2000)}), compiled, "
-          "median of 3 (numba: 1 after a run); scipy: one "
-          f"trajectory at a time, median over {subset}.\n",
-          "## Work-precision\n",
-          C.markdown_table(["method", "setting", "error at t=200", "time per trajectory, s"],
-                           [[k, p["label"], p["error"], p["time_per_traj_s"]]
-                            for k, pts in wp.items() for p in pts]),
-          "\n![work-precision](trajectories_work_precision.png)\n",
-          "## Time per trajectory at matched accuracy (interpolated along each curve)\n",
-          C.markdown_table(["accuracy of", "error", "jaxpend Dopri8", "numba RK4",
-                            "odeint", "solve_ivp DOP853"], matched),
-          f"\n## Time against N (jaxpend Dopri8/32, numba RK4/{nb_spp}: matched error)\n",
-          C.markdown_table(["N", "jaxpend 1 dev, s", "jaxpend 2 dev, s", "jaxpend error",
-                            "numba, s", "numba", "odeint (paper) x N, s",
-                            "x odeint", "x numba"], rows_n),
-          f"\n## Whole processes at N = {n_target} (import + compile + run)\n",
-          C.markdown_table(["jaxpend run", "wall, s", "import, s", "trace, s", "error",
-                            "XLA compiles / cache hits", "x odeint"],
-                           [[k, v["wall_s"], v["import_s"], v["compile_counts"]["trace_s"],
-                             v["error"], (f"{v['compile_counts']['compiles']} / "
-                                          f"{v['compile_counts']['cache_hits']}"),
-                             odeint_whole / v["wall_s"]] for k, v in whole.items()]),
-          f"\nodeint (the paper's call, one at a time): {odeint_whole:.1f} s "
-          f"(process with {subset} trajectories, {sc_wall:.2f} s, plus "
-          f"{n_target - subset} x {sc['per_trajectory_s'] * 1e3:.2f} ms), error "
-          f"{sc['error']:.2e}. numba RK4/{nb_spp} whole process: {nb_wall:.2f} s.\n"]
+    md = [
+        f"# Trajectories: paper problem, state at t = 200\n\n{C.machine_header(info)}\n",
+        "Error: max |y(200) - DOP853(rtol 1e-13)| over theta and theta' on up to 8 "
+        "members of the period-1 window A in [1.30, 1.40]. jaxpend and numba: time per "
+        f"trajectory in a batch of N = {wp_n} (numba: {min(wp_n, 2000)}), compiled, "
+        "median of 3 (numba: 1 after a run); scipy: one "
+        f"trajectory at a time, median over {subset}.\n",
+        "## Work-precision\n",
+        C.markdown_table(
+            ["method", "setting", "error at t=200", "time per trajectory, s"],
+            [
+                [k, p["label"], p["error"], p["time_per_traj_s"]]
+                for k, pts in wp.items()
+                for p in pts
+            ],
+        ),
+        "\n![work-precision](trajectories_work_precision.png)\n",
+        "## Time per trajectory at matched accuracy (interpolated along each curve)\n",
+        C.markdown_table(
+            ["accuracy of", "error", "jaxpend Dopri8", "numba RK4", "odeint", "solve_ivp DOP853"],
+            matched,
+        ),
+        f"\n## Time against N (jaxpend Dopri8/32, numba RK4/{nb_spp}: matched error)\n",
+        C.markdown_table(
+            [
+                "N",
+                "jaxpend 1 dev, s",
+                "jaxpend 2 dev, s",
+                "jaxpend error",
+                "numba, s",
+                "numba",
+                "odeint (paper) x N, s",
+                "x odeint",
+                "x numba",
+            ],
+            rows_n,
+        ),
+        f"\n## Whole processes at N = {n_target} (import + compile + run)\n",
+        C.markdown_table(
+            [
+                "jaxpend run",
+                "wall, s",
+                "import, s",
+                "trace, s",
+                "error",
+                "XLA compiles / cache hits",
+                "x odeint",
+            ],
+            [
+                [
+                    k,
+                    v["wall_s"],
+                    v["import_s"],
+                    v["compile_counts"]["trace_s"],
+                    v["error"],
+                    (f"{v['compile_counts']['compiles']} / {v['compile_counts']['cache_hits']}"),
+                    odeint_whole / v["wall_s"],
+                ]
+                for k, v in whole.items()
+            ],
+        ),
+        f"\nodeint (the paper's call, one at a time): {odeint_whole:.1f} s "
+        f"(process with {subset} trajectories, {sc_wall:.2f} s, plus "
+        f"{n_target - subset} x {sc['per_trajectory_s'] * 1e3:.2f} ms), error "
+        f"{sc['error']:.2e}. numba RK4/{nb_spp} whole process: {nb_wall:.2f} s.\n",
+    ]
     markdown = "\n".join(md)
     if write:
         C.write_result("trajectories", markdown, data)
-        plot_work_precision(wp, os.path.join(C.RESULTS, "trajectories_work_precision.png"),
-                            wp_n)
+        plot_work_precision(wp, os.path.join(C.RESULTS, "trajectories_work_precision.png"), wp_n)
     return {"markdown": markdown, "data": data}
 
 
@@ -367,12 +516,19 @@ def plot_work_precision(wp, path, wp_n):
     markers = iter("os^vD<>p")
     for key, pts in wp.items():
         pts = sorted(pts, key=lambda p: p["error"])
-        ax.loglog([p["error"] for p in pts], [p["time_per_traj_s"] for p in pts],
-                  marker=next(markers), label=key)
+        ax.loglog(
+            [p["error"] for p in pts],
+            [p["time_per_traj_s"] for p in pts],
+            marker=next(markers),
+            label=key,
+        )
     ax.set_xlabel("error at t = 200 s vs DOP853 rtol 1e-13 (rad, rad/s)")
     ax.set_ylabel("time per trajectory (s)")
-    ax.set_title(f"Work-precision, paper problem (jaxpend batch {wp_n}, "
-                 f"numba batch {min(wp_n, 2000)}, scipy one at a time)", fontsize=10)
+    ax.set_title(
+        f"Work-precision, paper problem (jaxpend batch {wp_n}, "
+        f"numba batch {min(wp_n, 2000)}, scipy one at a time)",
+        fontsize=10,
+    )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

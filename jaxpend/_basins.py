@@ -52,10 +52,15 @@ class Basins:
         total = self.labels.size
         lines = []
         for k in range(len(self.attractor_period)):
-            kind = "oscillating" if self.attractor_winding[k] == 0 else \
-                f"winding {int(self.attractor_winding[k]):+d}"
-            lines.append(f"attractor {k + 1}: period {int(self.attractor_period[k])}, {kind}, "
-                         f"{100 * self.attractor_count[k] / total:.1f}% of points")
+            kind = (
+                "oscillating"
+                if self.attractor_winding[k] == 0
+                else f"winding {int(self.attractor_winding[k]):+d}"
+            )
+            lines.append(
+                f"attractor {k + 1}: period {int(self.attractor_period[k])}, {kind}, "
+                f"{100 * self.attractor_count[k] / total:.1f}% of points"
+            )
         none = int(np.sum(self.labels == 0))
         if none:
             lines.append(f"no periodic attractor found: {100 * none / total:.1f}% of points")
@@ -63,15 +68,20 @@ class Basins:
 
     def arrays(self) -> dict:
         out = self.orbits.arrays()
-        out.update(label=self.labels, attractor_period=self.attractor_period,
-                   attractor_winding=self.attractor_winding,
-                   attractor_theta=self.attractor_theta, attractor_v=self.attractor_v,
-                   attractor_count=self.attractor_count)
+        out.update(
+            label=self.labels,
+            attractor_period=self.attractor_period,
+            attractor_winding=self.attractor_winding,
+            attractor_theta=self.attractor_theta,
+            attractor_v=self.attractor_v,
+            attractor_count=self.attractor_count,
+        )
         return out
 
 
-def label_attractors(period, winding, theta_c, v_c, status=None, *,
-                     match_tol: float = DEFAULT_MATCH_TOL):
+def label_attractors(
+    period, winding, theta_c, v_c, status=None, *, match_tol: float = DEFAULT_MATCH_TOL
+):
     """Label points by attractor: (labels, period, winding, theta, v, count per attractor).
 
     Points with equal period and winding whose cycle points (`theta_c`, `v_c`) agree
@@ -93,8 +103,12 @@ def label_attractors(period, winding, theta_c, v_c, status=None, *,
             break  # the rest are left as 0: not settled onto a few attractors
         first = int(np.argmax(unlabelled))
         d_theta = np.abs(np.mod(theta_c - theta_c[first] + np.pi, 2 * np.pi) - np.pi)
-        same = (unlabelled & (period == period[first]) & (winding == winding[first])
-                & (np.maximum(d_theta, np.abs(v_c - v_c[first])) <= match_tol))
+        same = (
+            unlabelled
+            & (period == period[first])
+            & (winding == winding[first])
+            & (np.maximum(d_theta, np.abs(v_c - v_c[first])) <= match_tol)
+        )
         cluster[same] = len(reps)
         reps.append(first)
         unlabelled &= ~same
@@ -106,8 +120,14 @@ def label_attractors(period, winding, theta_c, v_c, status=None, *,
         relabel[old] = new + 1
     labels = np.where(cluster >= 0, relabel[cluster], 0).astype(np.int32).reshape(shape)
     first = np.asarray([reps[k] for k in order], dtype=int)
-    return (labels, period[first].astype(np.int32), winding[first].astype(np.int32),
-            theta_c[first], v_c[first], counts[order].astype(np.int64))
+    return (
+        labels,
+        period[first].astype(np.int32),
+        winding[first].astype(np.int32),
+        theta_c[first],
+        v_c[first],
+        counts[order].astype(np.int64),
+    )
 
 
 def basins(
@@ -140,18 +160,43 @@ def basins(
     """
     grid = split_parameters(parameters)
     if set(grid.axes) != {"theta0", "v0"}:
-        raise ValueError("basins needs theta0 and v0 swept (arrays of several values) and "
-                         f"every other parameter fixed, got axes {list(grid.axes) or 'none'}")
+        raise ValueError(
+            "basins needs theta0 and v0 swept (arrays of several values) and "
+            f"every other parameter fixed, got axes {list(grid.axes) or 'none'}"
+        )
     if not (np.isfinite(match_tol) and match_tol > 0):
         raise ValueError(f"match_tol must be finite and > 0, got {match_tol!r}")
-    orbits = sweep_orbits(grid, transient=transient, samples=samples, keep_samples=False,
-                          solver=solver, steps_per_period=steps_per_period,
-                          precision=precision, tol=tol, max_period=max_period,
-                          chunk_size=chunk_size, memory_fraction=memory_fraction,
-                          checkpoint=checkpoint, resume=resume, quiet=quiet, desc="basins")
+    orbits = sweep_orbits(
+        grid,
+        transient=transient,
+        samples=samples,
+        keep_samples=False,
+        solver=solver,
+        steps_per_period=steps_per_period,
+        precision=precision,
+        tol=tol,
+        max_period=max_period,
+        chunk_size=chunk_size,
+        memory_fraction=memory_fraction,
+        checkpoint=checkpoint,
+        resume=resume,
+        quiet=quiet,
+        desc="basins",
+    )
     labels, a_period, a_winding, a_theta, a_v, a_count = label_attractors(
-        orbits.period, orbits.winding, orbits.theta_c, orbits.v_c, orbits.status,
-        match_tol=match_tol)
-    return Basins(orbits=orbits, labels=labels, attractor_period=a_period,
-                  attractor_winding=a_winding, attractor_theta=a_theta, attractor_v=a_v,
-                  attractor_count=a_count)
+        orbits.period,
+        orbits.winding,
+        orbits.theta_c,
+        orbits.v_c,
+        orbits.status,
+        match_tol=match_tol,
+    )
+    return Basins(
+        orbits=orbits,
+        labels=labels,
+        attractor_period=a_period,
+        attractor_winding=a_winding,
+        attractor_theta=a_theta,
+        attractor_v=a_v,
+        attractor_count=a_count,
+    )

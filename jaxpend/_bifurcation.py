@@ -52,11 +52,25 @@ def bifurcation(
     """
     grid = split_parameters(parameters)
     if len(grid.axes) != 1:
-        raise ValueError("bifurcation needs exactly one swept parameter (an array of several "
-                         f"values), got {len(grid.axes)}: {list(grid.axes) or 'none'}; "
-                         "use period_map for two")
-    return sweep_orbits(grid, transient=transient, samples=samples, keep_samples=True,
-                        solver=solver, steps_per_period=steps_per_period, precision=precision,
-                        tol=tol, max_period=max_period, chunk_size=chunk_size,
-                        memory_fraction=memory_fraction, checkpoint=checkpoint, resume=resume,
-                        quiet=quiet, desc="bifurcation")
+        raise ValueError(
+            "bifurcation needs exactly one swept parameter (an array of several "
+            f"values), got {len(grid.axes)}: {list(grid.axes) or 'none'}; "
+            "use period_map for two"
+        )
+    return sweep_orbits(
+        grid,
+        transient=transient,
+        samples=samples,
+        keep_samples=True,
+        solver=solver,
+        steps_per_period=steps_per_period,
+        precision=precision,
+        tol=tol,
+        max_period=max_period,
+        chunk_size=chunk_size,
+        memory_fraction=memory_fraction,
+        checkpoint=checkpoint,
+        resume=resume,
+        quiet=quiet,
+        desc="bifurcation",
+    )

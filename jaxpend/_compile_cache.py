@@ -85,11 +85,19 @@ def compile_counter() -> dict:
     """
     import jax.monitoring
 
-    counts = {"programs": 0, "cache_hits": 0, "compiles": 0, "trace_s": 0.0, "lower_s": 0.0,
-              "backend_s": 0.0}
-    timed = {"/jax/core/compile/jaxpr_trace_duration": "trace_s",
-             "/jax/core/compile/jaxpr_to_mlir_module_duration": "lower_s",
-             "/jax/core/compile/backend_compile_duration": "backend_s"}
+    counts = {
+        "programs": 0,
+        "cache_hits": 0,
+        "compiles": 0,
+        "trace_s": 0.0,
+        "lower_s": 0.0,
+        "backend_s": 0.0,
+    }
+    timed = {
+        "/jax/core/compile/jaxpr_trace_duration": "trace_s",
+        "/jax/core/compile/jaxpr_to_mlir_module_duration": "lower_s",
+        "/jax/core/compile/backend_compile_duration": "backend_s",
+    }
 
     # JAX times every backend compilation request, cache hit or not.
     def on_duration(event, duration, **kwargs):

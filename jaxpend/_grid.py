@@ -16,8 +16,15 @@ __all__ = ["Grid", "PARAMETER_NAMES", "STATE_NAMES", "PAPER_VALUES"]
 
 PARAMETER_NAMES = ("g", "L", "beta", "A", "omega")
 STATE_NAMES = ("theta0", "v0")
-PAPER_VALUES = {"g": 10.0, "L": 10.0, "beta": 0.5, "A": 1.0, "omega": 2.0 / 3.0,
-                "theta0": 0.5, "v0": 0.0}
+PAPER_VALUES = {
+    "g": 10.0,
+    "L": 10.0,
+    "beta": 0.5,
+    "A": 1.0,
+    "omega": 2.0 / 3.0,
+    "theta0": 0.5,
+    "v0": 0.0,
+}
 _POSITIVE = ("g", "L", "omega")
 
 
@@ -34,8 +41,9 @@ class Grid:
     an empty or non-finite axis, or a non-positive g, L or omega.
     """
 
-    def __init__(self, axes: Mapping[str, np.ndarray] | None = None,
-                 fixed: Mapping[str, float] | None = None):
+    def __init__(
+        self, axes: Mapping[str, np.ndarray] | None = None, fixed: Mapping[str, float] | None = None
+    ):
         axes = dict(axes or {})
         fixed = dict(fixed or {})
         for name in (*axes, *fixed):
@@ -51,8 +59,11 @@ class Grid:
                 raise ValueError(f"axis {name} is empty")
             _check_values(name, values)
             self.axes[name] = values
-        self.fixed = {name: float(fixed.get(name, value))
-                      for name, value in PAPER_VALUES.items() if name not in self.axes}
+        self.fixed = {
+            name: float(fixed.get(name, value))
+            for name, value in PAPER_VALUES.items()
+            if name not in self.axes
+        }
         for name, value in self.fixed.items():
             _check_values(name, np.asarray([value]))
 

@@ -50,8 +50,16 @@ from ._solve import batched_initial_state
 from ._status import STATUS_NONFINITE, STATUS_OK
 from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD, PhaseTime, advance_one_period
 
-__all__ = ["LyapunovSpectrum", "tangent_lyapunov", "lyapunov_spectrum_core", "Tangent",
-           "gram_schmidt", "initial_tangents", "recentre_shift", "LyapunovMapKernel"]
+__all__ = [
+    "LyapunovSpectrum",
+    "tangent_lyapunov",
+    "lyapunov_spectrum_core",
+    "Tangent",
+    "gram_schmidt",
+    "initial_tangents",
+    "recentre_shift",
+    "LyapunovMapKernel",
+]
 
 
 class LyapunovSpectrum(eqx.Module):
@@ -100,7 +108,7 @@ class Tangent(eqx.Module):
         return dy, dw
 
 
-def recentre_shift(y: Float[Array, "2 *batch"]) -> Float[Array, "2 *batch"]:
+def recentre_shift(y: Float[Array, "2 *batch"]) -> Float[Array, "2 *batch"]:  # noqa: F821 (jaxtyping shape)
     """The multiple of 2 pi nearest the angle y[0], as an offset for the whole state.
 
     Subtracting it keeps the unwrapped angle of a rotating orbit within pi of zero, where
@@ -153,7 +161,7 @@ def initial_tangents(n: int, k: int, shape: tuple[int, ...], dtype) -> Array:
 def lyapunov_spectrum_core(
     vector_field: Callable,
     period: Float[Array, "*batch"],
-    y0: Float[Array, "n *batch"],
+    y0: Float[Array, "n *batch"],  # noqa: F821 (jaxtyping shape)
     tangents0: Float[Array, "k n *batch"],
     *,
     transient: int,
@@ -193,8 +201,11 @@ def lyapunov_spectrum_core(
 
     def one_period(carry, j):
         y, tangents, log_sum, buffer = carry
-        buffer = jnp.where(j >= periods - samples,
-                           jax.lax.dynamic_update_index_in_dim(buffer, y, j % ring, 0), buffer)
+        buffer = jnp.where(
+            j >= periods - samples,
+            jax.lax.dynamic_update_index_in_dim(buffer, y, j % ring, 0),
+            buffer,
+        )
         y, tangents = advance_one_period(
             tangent_term, solver, steps_per_period, (y, tangents), transient + j
         )
@@ -256,8 +267,14 @@ def tangent_lyapunov(
 
     Usable inside `jax.jit` (all counts and flags are static arguments).
     """
-    _check(periods=periods, transient=transient, k=k, renormalize_every=renormalize_every,
-           samples=samples, steps_per_period=steps_per_period)
+    _check(
+        periods=periods,
+        transient=transient,
+        k=k,
+        renormalize_every=renormalize_every,
+        samples=samples,
+        steps_per_period=steps_per_period,
+    )
     if k > 2:
         raise ValueError(f"k must be 1 or 2 for a 2-D model, got {k}")
     if periods % renormalize_every:
@@ -271,22 +288,40 @@ def tangent_lyapunov(
     model = cast_model(model, dtype)
     y0, shape = batched_initial_state(model, y0, dtype)
     exponents, estimates, theta, v, status = _tangent_lyapunov(
-        model, y0, k, transient, periods, renormalize_every, samples, history, solver,
+        model,
+        y0,
+        k,
+        transient,
+        periods,
+        renormalize_every,
+        samples,
+        history,
+        solver,
         steps_per_period,
     )
-    return LyapunovSpectrum(exponents=exponents, history=estimates, theta=theta, v=v,
-                            status=status, precision=precision)
+    return LyapunovSpectrum(
+        exponents=exponents, history=estimates, theta=theta, v=v, status=status, precision=precision
+    )
 
 
 @eqx.filter_jit
-def _tangent_lyapunov(model, y0, k, transient, periods, renormalize_every, samples, history,
-                      solver, steps_per_period):
+def _tangent_lyapunov(
+    model, y0, k, transient, periods, renormalize_every, samples, history, solver, steps_per_period
+):
     shape = y0.shape[1:]
     period = jnp.broadcast_to(model.drive_period, shape)
     tangents0 = initial_tangents(2, k, shape, y0.dtype)
     exponents, estimates, ys, y_final = lyapunov_spectrum_core(
-        model, period, y0, tangents0, transient=transient, periods=periods,
-        renormalize_every=renormalize_every, samples=samples, history=history, solver=solver,
+        model,
+        period,
+        y0,
+        tangents0,
+        transient=transient,
+        periods=periods,
+        renormalize_every=renormalize_every,
+        samples=samples,
+        history=history,
+        solver=solver,
         steps_per_period=steps_per_period,
     )
     exponents = jnp.moveaxis(exponents, 0, -1)  # (*batch, k)
@@ -308,7 +343,6 @@ def _check(**counts):
             raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
 
 
-
 @dataclasses.dataclass(frozen=True)
 class LyapunovMapKernel:
     """A sweep kernel `kernel(model, y0) -> {"lambda_max", "lambda_2", "period"}`.
@@ -327,27 +361,34 @@ class LyapunovMapKernel:
     solver: diffrax.AbstractSolver = DEFAULT_SOLVER
 
     def __post_init__(self):
-        _check(periods=self.periods, transient=self.transient,
-               steps_per_period=self.steps_per_period)
+        _check(
+            periods=self.periods, transient=self.transient, steps_per_period=self.steps_per_period
+        )
         if not 2 <= self.n_samples <= self.periods:
-            raise ValueError(f"samples must be in [2, periods = {self.periods}], "
-                             f"got {self.samples}")
+            raise ValueError(
+                f"samples must be in [2, periods = {self.periods}], got {self.samples}"
+            )
 
     @property
     def n_samples(self) -> int:
         return min(self.periods, 2 * MAX_PERIOD) if self.samples is None else self.samples
 
-    outputs = {"lambda_max": ((), "float64"), "lambda_2": ((), "float64"),
-               "period": ((), "int32")}
+    outputs = {"lambda_max": ((), "float64"), "lambda_2": ((), "float64"), "period": ((), "int32")}
 
     def __call__(self, model, y0):
         y0 = jnp.asarray(y0)
         shape = y0.shape[1:]
         period = jnp.broadcast_to(model.drive_period, shape).astype(y0.dtype)
         exponents, _, ys, y_final = lyapunov_spectrum_core(
-            model, period, y0, initial_tangents(2, 2, shape, y0.dtype),
-            transient=self.transient, periods=self.periods, samples=self.n_samples,
-            solver=self.solver, steps_per_period=self.steps_per_period,
+            model,
+            period,
+            y0,
+            initial_tangents(2, 2, shape, y0.dtype),
+            transient=self.transient,
+            periods=self.periods,
+            samples=self.n_samples,
+            solver=self.solver,
+            steps_per_period=self.steps_per_period,
         )
         exponents = -jnp.sort(-jnp.moveaxis(exponents, 0, -1), axis=-1)
         finite = jnp.all(jnp.isfinite(exponents), axis=-1) & jnp.all(jnp.isfinite(y_final), 0)
@@ -355,5 +396,8 @@ class LyapunovMapKernel:
         theta = jnp.moveaxis(ys[:, 0], 0, -1)
         v = jnp.moveaxis(ys[:, 1], 0, -1)
         found = detect_period(theta, v, max_period=min(MAX_PERIOD, self.n_samples - 1))
-        return {"lambda_max": exponents[..., 0], "lambda_2": exponents[..., 1],
-                "period": jnp.where(finite, found, 0).astype(jnp.int32)}
+        return {
+            "lambda_max": exponents[..., 0],
+            "lambda_2": exponents[..., 1],
+            "period": jnp.where(finite, found, 0).astype(jnp.int32),
+        }

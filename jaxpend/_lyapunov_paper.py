@@ -46,8 +46,13 @@ from ._solve import batched_initial_state, simulate
 from ._status import STATUS_OK
 from ._stepping import DEFAULT_STEPS_PER_PERIOD
 
-__all__ = ["PaperLyapunov", "paper_lyapunov", "PAPER_EPS", "DEFAULT_PAPER_CONTROLLER",
-           "DEFAULT_PAPER_SOLVER"]
+__all__ = [
+    "PaperLyapunov",
+    "paper_lyapunov",
+    "PAPER_EPS",
+    "DEFAULT_PAPER_CONTROLLER",
+    "DEFAULT_PAPER_SOLVER",
+]
 
 # The paper's epsilon, "very close to the machine epsilon": float64's 2**-52 to 4 digits.
 PAPER_EPS = 2.220e-16
@@ -143,12 +148,15 @@ def paper_lyapunov(
         raise ValueError(f"n_save must be an integer >= 2, got {n_save!r}")
     window = (0.0, float(t1)) if fit_window is None else tuple(float(t) for t in fit_window)
     if len(window) != 2 or not (0.0 <= window[0] < window[1] <= t1):
-        raise ValueError(f"fit_window must be (t_start, t_end) with 0 <= t_start < t_end <= "
-                         f"t1 = {t1}, got {fit_window!r}")
+        raise ValueError(
+            f"fit_window must be (t_start, t_end) with 0 <= t_start < t_end <= "
+            f"t1 = {t1}, got {fit_window!r}"
+        )
 
     if stepsize_controller is None:
-        stepsize_controller = (DEFAULT_PAPER_CONTROLLER if precision == "float64"
-                               else DEFAULT_PAPER_CONTROLLER_FLOAT32)
+        stepsize_controller = (
+            DEFAULT_PAPER_CONTROLLER if precision == "float64" else DEFAULT_PAPER_CONTROLLER_FLOAT32
+        )
     y0, shape = batched_initial_state(model, y0, dtype)
     theta0, v0 = y0[0], y0[1]
     theta0_shifted = theta0 + jnp.asarray(eps, dtype)
@@ -161,9 +169,17 @@ def paper_lyapunov(
     pair_theta = jnp.stack([theta0, theta0_shifted])
     pair_v = jnp.broadcast_to(v0[None], (2, *shape))
     pair_model = _with_leading_pair_axis(model, shape)
-    sol = simulate(pair_model, (pair_theta, pair_v), 0.0, float(t1), n_save=n_save,
-                   solver=solver, stepsize_controller=stepsize_controller,
-                   steps_per_period=steps_per_period, precision=precision)
+    sol = simulate(
+        pair_model,
+        (pair_theta, pair_v),
+        0.0,
+        float(t1),
+        n_save=n_save,
+        solver=solver,
+        stepsize_controller=stepsize_controller,
+        steps_per_period=steps_per_period,
+        precision=precision,
+    )
     # ys: (2, *batch, n_save, 2)
     theta_1, theta_2 = sol.ys[0, ..., 0], sol.ys[1, ..., 0]
     separation = jnp.abs(theta_2 - theta_1)
@@ -172,8 +188,9 @@ def paper_lyapunov(
     ts = sol.ts
     in_window = (ts >= window[0]) & (ts <= window[1])
     usable = jnp.broadcast_to(in_window, separation.shape) & (separation > 0)
-    slope, intercept, count = _masked_line_fit(ts, jnp.log(jnp.where(usable, separation, 1.0)),
-                                               usable)
+    slope, intercept, count = _masked_line_fit(
+        ts, jnp.log(jnp.where(usable, separation, 1.0)), usable
+    )
     failed = merged | (count < 2)
     nan = jnp.asarray(jnp.nan, slope.dtype)
     status = jnp.maximum(sol.status[0], sol.status[1])

@@ -53,7 +53,7 @@ class SpringOscillator(eqx.Module):
         self.k = _field(k, "k", positive=True)
         self.m = _field(m, "m", positive=True)
 
-    def __call__(self, t, y: Float[Array, "2 *batch"], args=None) -> Float[Array, "2 *batch"]:
+    def __call__(self, t, y: Float[Array, "2 *batch"], args=None) -> Float[Array, "2 *batch"]:  # noqa: F821 (jaxtyping shape)
         x, v = y[0], y[1]
         dx_dt = v
         dv_dt = -(self.k / self.m) * x
@@ -87,19 +87,26 @@ class DampedDrivenPendulum(eqx.Module):
     A: Float[Array, "..."]
     omega: Float[Array, "..."]
 
-    def __init__(self, g: ArrayLike = 10.0, L: ArrayLike = 10.0, beta: ArrayLike = 0.5,
-                 A: ArrayLike = 1.0, omega: ArrayLike = 2.0 / 3.0):
+    def __init__(
+        self,
+        g: ArrayLike = 10.0,
+        L: ArrayLike = 10.0,
+        beta: ArrayLike = 0.5,
+        A: ArrayLike = 1.0,
+        omega: ArrayLike = 2.0 / 3.0,
+    ):
         self.g = _field(g, "g", positive=True)
         self.L = _field(L, "L", positive=True)
         self.beta = _field(beta, "beta", positive=False)
         self.A = _field(A, "A", positive=False)
         self.omega = _field(omega, "omega", positive=True)
 
-    def __call__(self, t, y: Float[Array, "2 *batch"], args=None) -> Float[Array, "2 *batch"]:
+    def __call__(self, t, y: Float[Array, "2 *batch"], args=None) -> Float[Array, "2 *batch"]:  # noqa: F821 (jaxtyping shape)
         theta, dtheta_dt = y[0], y[1]
         # Equation (4) of the paper, as a first-order system.
-        d2theta_dt2 = (-(self.g / self.L) * sin(theta) - self.beta * dtheta_dt
-                       + self.A * sin(self.omega * t))
+        d2theta_dt2 = (
+            -(self.g / self.L) * sin(theta) - self.beta * dtheta_dt + self.A * sin(self.omega * t)
+        )
         return jnp.stack(jnp.broadcast_arrays(dtheta_dt, d2theta_dt2))
 
     @property

@@ -22,8 +22,14 @@ from ._status import STATUS_NAMES, STATUS_OK
 from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD
 from ._sweep import run_sweep
 
-__all__ = ["OrbitKernel", "OrbitSweep", "sweep_orbits", "default_period_tol",
-           "split_parameters", "describe_failures"]
+__all__ = [
+    "OrbitKernel",
+    "OrbitSweep",
+    "sweep_orbits",
+    "default_period_tol",
+    "split_parameters",
+    "describe_failures",
+]
 
 # Period tolerance by precision. float64: see `_periods.py` (integration error < 1e-9 per
 # sample, so a settled orbit repeats to ~1e-9; 1e-6 leaves a margin of 1000 and still
@@ -61,11 +67,18 @@ class OrbitKernel:
     keep_samples: bool = True
 
     def __post_init__(self):
-        for name, minimum in (("transient", 0), ("samples", 2), ("steps_per_period", 1),
-                              ("max_period", 1)):
+        for name, minimum in (
+            ("transient", 0),
+            ("samples", 2),
+            ("steps_per_period", 1),
+            ("max_period", 1),
+        ):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
-                    or value < minimum:
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, np.integer))
+                or value < minimum
+            ):
                 raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
         resolve_dtype(self.precision)
         if not (math.isfinite(self.tol) and self.tol > 0):
@@ -79,27 +92,40 @@ class OrbitKernel:
 
     def outputs(self) -> dict:
         dtype = np.dtype(resolve_dtype(self.precision))
-        spec = {"period": ((), np.int32), "winding": ((), np.int32), "rotating": ((), np.bool_),
-                "status": ((), np.int32), "theta_c": ((), dtype), "v_c": ((), dtype)}
+        spec = {
+            "period": ((), np.int32),
+            "winding": ((), np.int32),
+            "rotating": ((), np.bool_),
+            "status": ((), np.int32),
+            "theta_c": ((), dtype),
+            "v_c": ((), dtype),
+        }
         if self.keep_samples:
             spec = {"theta": ((self.samples,), dtype), "v": ((self.samples,), dtype), **spec}
         return spec
 
     def describe(self) -> dict:
-        return {"kind": "orbit", "transient": self.transient, "samples": self.samples,
-                "solver": type(self.solver).__name__, "steps_per_period": self.steps_per_period,
-                "precision": self.precision, "tol": self.tol,
-                "max_period": self.effective_max_period, "keep_samples": self.keep_samples}
+        return {
+            "kind": "orbit",
+            "transient": self.transient,
+            "samples": self.samples,
+            "solver": type(self.solver).__name__,
+            "steps_per_period": self.steps_per_period,
+            "precision": self.precision,
+            "tol": self.tol,
+            "max_period": self.effective_max_period,
+            "keep_samples": self.keep_samples,
+        }
 
     def __call__(self, model, y0) -> dict:
         dtype = resolve_dtype(self.precision)
         model = cast_model(model, dtype)
         y0 = jnp.asarray(y0, dtype)
         # theta comes back wrapped; turns counts the whole turns between samples.
-        wrapped, v, turns, status = _stroboscope(model, y0, self.transient, self.samples,
-                                                 self.solver, self.steps_per_period)
-        period = _detect_period(wrapped, v, jnp.asarray(self.tol, dtype),
-                                self.effective_max_period)
+        wrapped, v, turns, status = _stroboscope(
+            model, y0, self.transient, self.samples, self.solver, self.steps_per_period
+        )
+        period = _detect_period(wrapped, v, jnp.asarray(self.tol, dtype), self.effective_max_period)
         winding = rotation_number(turns, period)
         # The cycle point with the smallest theta among the last `period` samples.
         index = jnp.broadcast_to(jnp.arange(self.samples, dtype=period.dtype), wrapped.shape)
@@ -109,10 +135,14 @@ class OrbitKernel:
         theta_c = jnp.take_along_axis(wrapped, first[..., None], axis=-1)[..., 0]
         v_c = jnp.take_along_axis(v, first[..., None], axis=-1)[..., 0]
         nan = jnp.asarray(jnp.nan, dtype)
-        out = {"period": period, "winding": winding,
-               "rotating": (period > 0) & (winding != 0), "status": status,
-               "theta_c": jnp.where(period > 0, theta_c, nan),
-               "v_c": jnp.where(period > 0, v_c, nan)}
+        out = {
+            "period": period,
+            "winding": winding,
+            "rotating": (period > 0) & (winding != 0),
+            "status": status,
+            "theta_c": jnp.where(period > 0, theta_c, nan),
+            "v_c": jnp.where(period > 0, v_c, nan),
+        }
         if self.keep_samples:
             out["theta"], out["v"] = wrapped, v
         return out
@@ -164,11 +194,19 @@ class OrbitSweep:
         out.update({name: np.asarray(value) for name, value in self.fixed.items()})
         if self.theta is not None:
             out["theta"], out["v"] = self.theta, self.v
-        out.update(period=self.period, rotating=self.rotating, winding=self.winding,
-                   status=self.status, theta_c=self.theta_c, v_c=self.v_c,
-                   transient=np.asarray(self.transient), samples=np.asarray(self.samples),
-                   precision=np.asarray(self.precision), tol=np.asarray(self.tol),
-                   axis_names=np.asarray(list(self.axes), dtype=str))
+        out.update(
+            period=self.period,
+            rotating=self.rotating,
+            winding=self.winding,
+            status=self.status,
+            theta_c=self.theta_c,
+            v_c=self.v_c,
+            transient=np.asarray(self.transient),
+            samples=np.asarray(self.samples),
+            precision=np.asarray(self.precision),
+            tol=np.asarray(self.tol),
+            axis_names=np.asarray(list(self.axes), dtype=str),
+        )
         return out
 
 
@@ -189,8 +227,10 @@ def describe_failures(status: np.ndarray, axes: dict, *, limit: int = 10) -> str
         values = " ".join(f"{name}={float(axes[name][i]):.6g}" for name, i in zip(names, index))
         where.append(f"{index.tolist()} {values}".strip())
     more = ", ..." if int(bad.sum()) > limit else ""
-    return (f"{int(bad.sum())} of {bad.size} members failed ({', '.join(kinds)}); "
-            f"first: {', '.join(where)}{more}")
+    return (
+        f"{int(bad.sum())} of {bad.size} members failed ({', '.join(kinds)}); "
+        f"first: {', '.join(where)}{more}"
+    )
 
 
 def split_parameters(parameters: dict) -> Grid:
@@ -241,15 +281,41 @@ def sweep_orbits(
     `memory_fraction`, `checkpoint`, `resume`, `quiet`, `desc` (see `run_sweep`).
     """
     tol = default_period_tol(precision) if tol is None else float(tol)
-    kernel = OrbitKernel(transient=transient, samples=samples, solver=solver,
-                         steps_per_period=steps_per_period, precision=precision, tol=tol,
-                         max_period=max_period, keep_samples=keep_samples)
-    out = run_sweep(grid, kernel, outputs=kernel.outputs(), chunk_size=chunk_size,
-                    memory_fraction=memory_fraction, checkpoint=checkpoint, resume=resume,
-                    fingerprint=kernel.describe(), quiet=quiet, desc=desc)
-    return OrbitSweep(axes=dict(grid.axes), fixed=dict(grid.fixed), period=out["period"],
-                      winding=out["winding"], rotating=out["rotating"], status=out["status"],
-                      theta_c=out["theta_c"], v_c=out["v_c"], transient=transient,
-                      samples=samples, precision=precision, tol=tol,
-                      theta=out.get("theta"), v=out.get("v"))
-
+    kernel = OrbitKernel(
+        transient=transient,
+        samples=samples,
+        solver=solver,
+        steps_per_period=steps_per_period,
+        precision=precision,
+        tol=tol,
+        max_period=max_period,
+        keep_samples=keep_samples,
+    )
+    out = run_sweep(
+        grid,
+        kernel,
+        outputs=kernel.outputs(),
+        chunk_size=chunk_size,
+        memory_fraction=memory_fraction,
+        checkpoint=checkpoint,
+        resume=resume,
+        fingerprint=kernel.describe(),
+        quiet=quiet,
+        desc=desc,
+    )
+    return OrbitSweep(
+        axes=dict(grid.axes),
+        fixed=dict(grid.fixed),
+        period=out["period"],
+        winding=out["winding"],
+        rotating=out["rotating"],
+        status=out["status"],
+        theta_c=out["theta_c"],
+        v_c=out["v_c"],
+        transient=transient,
+        samples=samples,
+        precision=precision,
+        tol=tol,
+        theta=out.get("theta"),
+        v=out.get("v"),
+    )

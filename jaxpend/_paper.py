@@ -42,8 +42,14 @@ from ._section import stroboscope
 from ._solve import simulate
 from .plot._lyapunov import paper_tangent_step
 
-__all__ = ["PaperResults", "compute_paper", "reproduce", "measured_period",
-           "PAPER_AMPLITUDES", "EXTRA_STEPS"]
+__all__ = [
+    "PaperResults",
+    "compute_paper",
+    "reproduce",
+    "measured_period",
+    "PAPER_AMPLITUDES",
+    "EXTRA_STEPS",
+]
 
 # A = 1 (figs. 5, 6), then the period-doubling amplitudes of figs. 7-10, in rad/s^2.
 PAPER_AMPLITUDES = (1.0, 1.35, 1.45, 1.47, 1.5)
@@ -183,12 +189,25 @@ def compute_paper(
 
     # Section 1: the spring oscillator, t in [0, 10] s, N = 1000.
     k, m = 9.0, 1.0
-    osc = simulate(SpringOscillator(k, m), (5.0, 0.0), 0.0, 10.0, n_save=1000,
-                   solver=_SOLVER, precision=precision)
+    osc = simulate(
+        SpringOscillator(k, m),
+        (5.0, 0.0),
+        0.0,
+        10.0,
+        n_save=1000,
+        solver=_SOLVER,
+        precision=precision,
+    )
     osc_ys = np.asarray(osc.ys)
     osc_ts = np.asarray(osc.ts)
-    oscillator = _Oscillator(k=k, m=m, ts=osc_ts, x=osc_ys[:, 0], v=osc_ys[:, 1],
-                             period=measured_period(osc_ts, osc_ys[:, 0]))
+    oscillator = _Oscillator(
+        k=k,
+        m=m,
+        ts=osc_ts,
+        x=osc_ys[:, 0],
+        v=osc_ys[:, 1],
+        period=measured_period(osc_ts, osc_ys[:, 0]),
+    )
 
     # Section 2: all amplitudes in one batch; saved over [0, 200] s for figs. 5, 6 and
     # over 200 s after the transient for figs. 7-10.
@@ -197,19 +216,29 @@ def compute_paper(
     drive_period = 2 * math.pi / omega
     transient_time = transient * drive_period
     n_paper = 20000
-    ts = np.concatenate([np.linspace(0.0, 200.0, n_paper),
-                         np.linspace(transient_time, transient_time + 200.0, n_paper)])
+    ts = np.concatenate(
+        [
+            np.linspace(0.0, 200.0, n_paper),
+            np.linspace(transient_time, transient_time + 200.0, n_paper),
+        ]
+    )
     t1 = max(200.0, transient_time + 200.0)
     sol = simulate(model, (theta0, v0), 0.0, t1, ts=ts, solver=_SOLVER, precision=precision)
     ys = np.asarray(sol.ys)
-    first = _Trajectory(A=PAPER_AMPLITUDES[0], ts=ts[:n_paper], theta=ys[0, :n_paper, 0],
-                        v=ys[0, :n_paper, 1])
-    portraits = _Portraits(A=np.asarray(PAPER_AMPLITUDES), ts=ts[n_paper:],
-                           theta=ys[:, n_paper:, 0], v=ys[:, n_paper:, 1])
+    first = _Trajectory(
+        A=PAPER_AMPLITUDES[0], ts=ts[:n_paper], theta=ys[0, :n_paper, 0], v=ys[0, :n_paper, 1]
+    )
+    portraits = _Portraits(
+        A=np.asarray(PAPER_AMPLITUDES),
+        ts=ts[n_paper:],
+        theta=ys[:, n_paper:, 0],
+        v=ys[:, n_paper:, 1],
+    )
 
     # The future work: stroboscopic sections, and the periods detected on them.
-    section = stroboscope(model, (theta0, v0), transient=transient, samples=samples,
-                          precision=precision)
+    section = stroboscope(
+        model, (theta0, v0), transient=transient, samples=samples, precision=precision
+    )
     periods = detect_period(section.theta, section.v)
     rotation = rotation_number(section.turns, periods)
     section_ts = (transient + np.arange(samples)) * drive_period
@@ -217,20 +246,37 @@ def compute_paper(
     # Section 3: the paper's two-trajectory Lyapunov estimate at A = 1.5.
     eps = PAPER_EPS if precision == "float64" else float(jnp.finfo(dtype).eps)
     lyap_A = PAPER_AMPLITUDES[-1]
-    lyap = paper_lyapunov(DampedDrivenPendulum(g=g, L=L, beta=beta, A=lyap_A, omega=omega),
-                          (theta0, v0), eps=eps, t1=200.0, n_save=n_paper, precision=precision)
-    lyapunov = _Lyapunov(A=lyap_A, ts=np.asarray(lyap.ts), separation=np.asarray(lyap.separation),
-                         slope=float(lyap.slope), intercept=float(lyap.intercept),
-                         fit_window=lyap.fit_window, eps=eps, merged=bool(lyap.merged),
-                         fit_samples=int(lyap.fit_samples))
+    lyap = paper_lyapunov(
+        DampedDrivenPendulum(g=g, L=L, beta=beta, A=lyap_A, omega=omega),
+        (theta0, v0),
+        eps=eps,
+        t1=200.0,
+        n_save=n_paper,
+        precision=precision,
+    )
+    lyapunov = _Lyapunov(
+        A=lyap_A,
+        ts=np.asarray(lyap.ts),
+        separation=np.asarray(lyap.separation),
+        slope=float(lyap.slope),
+        intercept=float(lyap.intercept),
+        fit_window=lyap.fit_window,
+        eps=eps,
+        merged=bool(lyap.merged),
+        fit_samples=int(lyap.fit_samples),
+    )
 
     return PaperResults(
         oscillator=oscillator,
         first=first,
         first_settled=100.0,
         portraits=portraits,
-        section=_Section(A=np.asarray(PAPER_AMPLITUDES), ts=section_ts,
-                         theta=np.asarray(section.theta), v=np.asarray(section.v)),
+        section=_Section(
+            A=np.asarray(PAPER_AMPLITUDES),
+            ts=section_ts,
+            theta=np.asarray(section.theta),
+            v=np.asarray(section.v),
+        ),
         periods=np.asarray(periods),
         rotation=np.asarray(rotation),
         lyapunov=lyapunov,
@@ -247,14 +293,19 @@ def summary(results: PaperResults, figures: list[str]) -> dict:
     key = [f"{a:g}" for a in results.section.A]
     return {
         "oscillator_period": results.oscillator.period,
-        "oscillator_period_formula": 2 * math.pi / math.sqrt(results.oscillator.k
-                                                            / results.oscillator.m),
+        "oscillator_period_formula": 2
+        * math.pi
+        / math.sqrt(results.oscillator.k / results.oscillator.m),
         # null when the method failed (the pair merged, see `_lyapunov_paper.py`).
         "paper_lyapunov": lyap.slope if math.isfinite(lyap.slope) else None,
         "paper_lyapunov_detail": {
-            "A": lyap.A, "eps": lyap.eps, "fit_window": list(lyap.fit_window),
-            "intercept": lyap.intercept, "fit_samples": lyap.fit_samples,
-            "merged": lyap.merged, "final_separation": float(lyap.separation[-1]),
+            "A": lyap.A,
+            "eps": lyap.eps,
+            "fit_window": list(lyap.fit_window),
+            "intercept": lyap.intercept,
+            "fit_samples": lyap.fit_samples,
+            "merged": lyap.merged,
+            "final_separation": float(lyap.separation[-1]),
             "paper_reported": PAPER_REPORTED_LYAPUNOV,
         },
         "periods": {k: int(p) for k, p in zip(key, results.periods)},
@@ -288,8 +339,10 @@ def reproduce(directory: str, *, extra_steps=None, **options) -> dict:
         figures.extend(names)
     result = summary(results, figures)
     result.update(extra)
-    write_text_atomic(os.path.join(directory, "summary.json"),
-                      json.dumps(result, indent=2, default=_to_builtin) + "\n")
+    write_text_atomic(
+        os.path.join(directory, "summary.json"),
+        json.dumps(result, indent=2, default=_to_builtin) + "\n",
+    )
     return result
 
 

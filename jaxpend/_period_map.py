@@ -38,10 +38,24 @@ def period_map(
     """
     grid = split_parameters(parameters)
     if len(grid.axes) != 2:
-        raise ValueError("period_map needs exactly two swept parameters (arrays of several "
-                         f"values), got {len(grid.axes)}: {list(grid.axes) or 'none'}")
-    return sweep_orbits(grid, transient=transient, samples=samples, keep_samples=False,
-                        solver=solver, steps_per_period=steps_per_period, precision=precision,
-                        tol=tol, max_period=max_period, chunk_size=chunk_size,
-                        memory_fraction=memory_fraction, checkpoint=checkpoint, resume=resume,
-                        quiet=quiet, desc="period-map")
+        raise ValueError(
+            "period_map needs exactly two swept parameters (arrays of several "
+            f"values), got {len(grid.axes)}: {list(grid.axes) or 'none'}"
+        )
+    return sweep_orbits(
+        grid,
+        transient=transient,
+        samples=samples,
+        keep_samples=False,
+        solver=solver,
+        steps_per_period=steps_per_period,
+        precision=precision,
+        tol=tol,
+        max_period=max_period,
+        chunk_size=chunk_size,
+        memory_fraction=memory_fraction,
+        checkpoint=checkpoint,
+        resume=resume,
+        quiet=quiet,
+        desc="period-map",
+    )

@@ -78,8 +78,10 @@ def detect_period(
     max_period outside [1, samples - 1].
     """
     if jnp.shape(theta) != jnp.shape(v) or jnp.ndim(theta) < 1:
-        raise ValueError(f"theta and v must have the same shape (*batch, samples), got "
-                         f"{jnp.shape(theta)} and {jnp.shape(v)}")
+        raise ValueError(
+            f"theta and v must have the same shape (*batch, samples), got "
+            f"{jnp.shape(theta)} and {jnp.shape(v)}"
+        )
     if not isinstance(tol, jax.core.Tracer):
         try:
             value = float(tol)
@@ -110,8 +112,10 @@ def rotation_number(
     **Raises:** `ValueError` unless `turns` has shape (*batch, n) for `period`'s batch.
     """
     if jnp.ndim(turns) < 1 or jnp.shape(turns)[:-1] != jnp.shape(period):
-        raise ValueError(f"turns must have shape (*batch, samples - 1) with batch = period's "
-                         f"shape, got {jnp.shape(turns)} and {jnp.shape(period)}")
+        raise ValueError(
+            f"turns must have shape (*batch, samples - 1) with batch = period's "
+            f"shape, got {jnp.shape(turns)} and {jnp.shape(period)}"
+        )
     return _rotation_number(turns, period)
 
 

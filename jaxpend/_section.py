@@ -80,11 +80,12 @@ def stroboscope(
     model = cast_model(model, dtype)
     y0, shape = batched_initial_state(model, y0, dtype)
     members, itemsize = math.prod(shape), np.dtype(dtype).itemsize
-    check_fits_in_memory(members * samples * (2 * itemsize + 4),
-                         f"{members} members x {samples} samples x (theta, v, turns)",
-                         advice="use fewer members or fewer samples")
-    theta, v, turns, status = _stroboscope(model, y0, transient, samples, solver,
-                                           steps_per_period)
+    check_fits_in_memory(
+        members * samples * (2 * itemsize + 4),
+        f"{members} members x {samples} samples x (theta, v, turns)",
+        advice="use fewer members or fewer samples",
+    )
+    theta, v, turns, status = _stroboscope(model, y0, transient, samples, solver, steps_per_period)
     return Section(theta=theta, v=v, turns=turns, status=status, precision=precision)
 
 

@@ -80,8 +80,10 @@ def batched_initial_state(model, y0, dtype) -> tuple[Array, tuple[int, ...]]:
     except Exception:  # a tracer inside jit: nothing to check on the host
         host = None
     if host is not None and not np.all(np.isfinite(host)):
-        raise ValueError(f"y0 must be finite, got {host[~np.isfinite(host)].reshape(-1)[0]!r} "
-                         f"among its {host.size} values")
+        raise ValueError(
+            f"y0 must be finite, got {host[~np.isfinite(host)].reshape(-1)[0]!r} "
+            f"among its {host.size} values"
+        )
     shape = jnp.broadcast_shapes(batch_shape(model), y0.shape[1:])
     leading = (1,) * (len(shape) - (y0.ndim - 1))
     y0 = jnp.broadcast_to(y0.reshape((2, *leading, *y0.shape[1:])), (2, *shape))
@@ -147,18 +149,21 @@ def simulate(
         raise ValueError(f"need finite t0 < t1, got t0={t0!r}, t1={t1!r}")
     if int(steps_per_period) != steps_per_period or steps_per_period < 1:
         raise ValueError(f"steps_per_period must be an integer >= 1, got {steps_per_period!r}")
-    if max_steps is not None and (isinstance(max_steps, bool) or int(max_steps) != max_steps
-                                  or max_steps < 1):
+    if max_steps is not None and (
+        isinstance(max_steps, bool) or int(max_steps) != max_steps or max_steps < 1
+    ):
         raise ValueError(f"max_steps must be an integer >= 1 or None, got {max_steps!r}")
     save_ts = _save_times(t0, t1, ts, n_save)
     model = cast_model(model, dtype)
     y0, shape = batched_initial_state(model, y0, dtype)
     members, itemsize = math.prod(shape), np.dtype(dtype).itemsize
     # The saved states are held twice at the peak (diffrax's buffer and its transpose).
-    check_fits_in_memory(2 * members * save_ts.size * 2 * itemsize,
-                         f"{members} members x {save_ts.size} saved times x 2 x {itemsize} B, "
-                         "held twice while it is computed",
-                         advice="use fewer members or fewer save times")
+    check_fits_in_memory(
+        2 * members * save_ts.size * 2 * itemsize,
+        f"{members} members x {save_ts.size} saved times x 2 x {itemsize} B, "
+        "held twice while it is computed",
+        advice="use fewer members or fewer save times",
+    )
     period = _natural_period(model)
     adaptive = not isinstance(stepsize_controller, diffrax.ConstantStepSize)
     if dt0 is None:
@@ -171,9 +176,11 @@ def simulate(
         # one compiled program; with SaveAt(ts) it bounds the loop but allocates nothing.
         needed = int(math.ceil((t1 - t0) / float(dt0.min()))) + 2
         if not adaptive and needed > MAX_STEPS_LIMIT:
-            raise ValueError(f"t1 - t0 = {t1 - t0:g} s takes {needed:.3g} steps of dt0 = "
-                             f"{float(dt0.min()):g} s; at most {MAX_STEPS_LIMIT} are allowed: "
-                             "shorten [t0, t1] or take larger steps")
+            raise ValueError(
+                f"t1 - t0 = {t1 - t0:g} s takes {needed:.3g} steps of dt0 = "
+                f"{float(dt0.min()):g} s; at most {MAX_STEPS_LIMIT} are allowed: "
+                "shorten [t0, t1] or take larger steps"
+            )
         max_steps = 100_000 if adaptive else 1 << (needed - 1).bit_length()
     elif max_steps > MAX_STEPS_LIMIT:
         raise ValueError(f"max_steps must be <= {MAX_STEPS_LIMIT}, got {max_steps!r}")
@@ -181,8 +188,16 @@ def simulate(
     shared_step = not adaptive and dt0.ndim == 0
     run = _solve_batched if shared_step else _solve_each
     ys, num_steps, result = run(
-        model, y0, jnp.asarray(t0, dtype), jnp.asarray(t1, dtype), dt0,
-        jnp.asarray(save_ts, dtype), solver, stepsize_controller, max_steps, shape,
+        model,
+        y0,
+        jnp.asarray(t0, dtype),
+        jnp.asarray(t1, dtype),
+        dt0,
+        jnp.asarray(save_ts, dtype),
+        solver,
+        stepsize_controller,
+        max_steps,
+        shape,
     )
     # (n_save, 2, *batch) -> (*batch, n_save, 2)
     ys = jnp.moveaxis(ys, (0, 1), (-2, -1))
@@ -211,9 +226,16 @@ def _natural_period(model):
 @eqx.filter_jit
 def _solve_batched(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, shape):
     sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(model), solver, t0, t1, dt0, y0,
-        saveat=diffrax.SaveAt(ts=save_ts), stepsize_controller=controller,
-        max_steps=max_steps, throw=False,
+        diffrax.ODETerm(model),
+        solver,
+        t0,
+        t1,
+        dt0,
+        y0,
+        saveat=diffrax.SaveAt(ts=save_ts),
+        stepsize_controller=controller,
+        max_steps=max_steps,
+        throw=False,
     )
     failed = sol.result != diffrax.RESULTS.successful
     return sol.ys, sol.stats["num_steps"], jnp.broadcast_to(failed, shape)
@@ -229,9 +251,16 @@ def _solve_each(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, 
 
     def one(member, y0_member, dt0_member):
         sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(member), solver, t0, t1, dt0_member, y0_member,
-            saveat=diffrax.SaveAt(ts=save_ts), stepsize_controller=controller,
-            max_steps=max_steps, throw=False,
+            diffrax.ODETerm(member),
+            solver,
+            t0,
+            t1,
+            dt0_member,
+            y0_member,
+            saveat=diffrax.SaveAt(ts=save_ts),
+            stepsize_controller=controller,
+            max_steps=max_steps,
+            throw=False,
         )
         return sol.ys, sol.stats["num_steps"], sol.result != diffrax.RESULTS.successful
 

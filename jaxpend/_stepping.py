@@ -126,6 +126,7 @@ def _advance_unrolled(term, tableau, steps_per_period, y, tau0, args):
         t = tau0 + j * h
         # The last step ends on the integer exactly: no drift of the stroboscopic phase.
         h_j = jnp.where(j + 1 == steps_per_period, tau0 + 1.0 - t, h)
+
         def k_of(vf):  # k = h f, the stage's increment
             return jax.tree_util.tree_map(lambda leaf: h_j.astype(leaf.dtype) * leaf, vf)
 
@@ -187,7 +188,8 @@ def _combine(y, weights, ks):
     used = [(w, k) for w, k in zip(weights, ks) if w != 0.0]
     return jax.tree_util.tree_map(
         lambda y_leaf, *k_leaves: _axpy_sum(y_leaf, list(zip([w for w, _ in used], k_leaves))),
-        y, *[k for _, k in used],
+        y,
+        *[k for _, k in used],
     )
 
 

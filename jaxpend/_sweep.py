@@ -46,8 +46,16 @@ import numpy as np
 from ._grid import Grid
 from ._io import save_npz_atomic, write_text_atomic
 
-__all__ = ["run_sweep", "plan_chunk_size", "result_bytes", "available_host_memory",
-           "check_fits_in_memory", "discard_checkpoint", "fingerprint_of", "format_bytes"]
+__all__ = [
+    "run_sweep",
+    "plan_chunk_size",
+    "result_bytes",
+    "available_host_memory",
+    "check_fits_in_memory",
+    "discard_checkpoint",
+    "fingerprint_of",
+    "format_bytes",
+]
 
 _MANIFEST = "manifest.json"
 _FORMAT_VERSION = 1
@@ -97,8 +105,10 @@ def check_fits_in_memory(needed: int, detail: str, *, advice: str = "use fewer p
     """
     budget = available_host_memory()
     if needed > budget:
-        raise ValueError(f"the result would need {format_bytes(needed)} ({detail}) but only "
-                         f"{format_bytes(budget)} of memory is available; {advice}")
+        raise ValueError(
+            f"the result would need {format_bytes(needed)} ({detail}) but only "
+            f"{format_bytes(budget)} of memory is available; {advice}"
+        )
 
 
 def _available_device_memory(devices) -> int:
@@ -135,8 +145,14 @@ def result_bytes(n_points: int, outputs: Mapping) -> int:
     return int(n_points) * per_member
 
 
-def plan_chunk_size(n_points: int, outputs: Mapping, *, chunk_size: int | None = None,
-                    memory_fraction: float = 0.25, devices=None) -> int:
+def plan_chunk_size(
+    n_points: int,
+    outputs: Mapping,
+    *,
+    chunk_size: int | None = None,
+    memory_fraction: float = 0.25,
+    devices=None,
+) -> int:
     """The chunk size: `chunk_size` (or one sized to `memory_fraction` of the device
     memory), at most the grid, rounded up to a multiple of 8 x the device count."""
     devices = list(jax.local_devices() if devices is None else devices)
@@ -176,8 +192,9 @@ def discard_checkpoint(path: str | None) -> None:
         return
     # Only the engine's own files: a --checkpoint DIR may hold the user's files too.
     for name in os.listdir(path):
-        if name == _MANIFEST or (name.startswith(("chunk-", ".tmp-"))
-                                 and name.endswith((".npz", ".txt"))):
+        if name == _MANIFEST or (
+            name.startswith(("chunk-", ".tmp-")) and name.endswith((".npz", ".txt"))
+        ):
             os.remove(os.path.join(path, name))
     try:
         os.rmdir(path)
@@ -209,8 +226,15 @@ class _Progress:
         if not quiet and sys.stderr.isatty():
             from tqdm.auto import tqdm
 
-            self.bar = tqdm(total=total, initial=initial, desc=desc, unit="pt",
-                            unit_scale=True, file=sys.stderr, dynamic_ncols=True)
+            self.bar = tqdm(
+                total=total,
+                initial=initial,
+                desc=desc,
+                unit="pt",
+                unit_scale=True,
+                file=sys.stderr,
+                dynamic_ncols=True,
+            )
 
     def update(self, n: int):
         self.done += n
@@ -224,9 +248,12 @@ class _Progress:
         if now - self.last_line >= 2.0 or self.done >= self.total:
             self.last_line = now
             elapsed = now - self.start
-            print(f"{self.desc}: {self.done}/{self.total} points "
-                  f"({100 * self.done / max(1, self.total):.0f}%), {elapsed:.1f} s",
-                  file=sys.stderr, flush=True)
+            print(
+                f"{self.desc}: {self.done}/{self.total} points "
+                f"({100 * self.done / max(1, self.total):.0f}%), {elapsed:.1f} s",
+                file=sys.stderr,
+                flush=True,
+            )
 
     def close(self):
         if self.bar is not None:
@@ -241,25 +268,30 @@ def _load_manifest(directory: str):
         return json.load(file)
 
 
-def _prepare_checkpoint(directory, *, resume, description, digest, chunk_size, n_points,
-                        n_chunks, is_writer):
+def _prepare_checkpoint(
+    directory, *, resume, description, digest, chunk_size, n_points, n_chunks, is_writer
+):
     """Create or validate the checkpoint directory; return (chunk_size, finished set)."""
     manifest = _load_manifest(directory) if os.path.isdir(directory) else None
     if manifest is not None and not resume:
         raise ValueError(
             f"checkpoint {directory!r} holds an unfinished sweep; pass resume=True "
-            "(--resume) to continue it, or delete it to start again")
+            "(--resume) to continue it, or delete it to start again"
+        )
     if manifest is not None:
         if manifest.get("fingerprint") != digest:
             old = manifest.get("description", {})
-            differ = sorted(k for k in set(old) | set(description)
-                            if json.dumps(old.get(k), sort_keys=True, default=_json_default)
-                            != json.dumps(description.get(k), sort_keys=True,
-                                          default=_json_default))
+            differ = sorted(
+                k
+                for k in set(old) | set(description)
+                if json.dumps(old.get(k), sort_keys=True, default=_json_default)
+                != json.dumps(description.get(k), sort_keys=True, default=_json_default)
+            )
             raise ValueError(
                 f"cannot resume {directory!r}: it was written by a sweep with different "
                 f"parameters (differing: {', '.join(differ) or 'unknown'}); rerun with the "
-                "original parameters or delete it")
+                "original parameters or delete it"
+            )
         chunk_size = int(manifest["chunk_size"])
         n_chunks = -(-n_points // chunk_size)
         finished = set()
@@ -269,10 +301,22 @@ def _prepare_checkpoint(directory, *, resume, description, digest, chunk_size, n
         return chunk_size, finished
     if is_writer:
         os.makedirs(directory, exist_ok=True)
-        write_text_atomic(os.path.join(directory, _MANIFEST), json.dumps(
-            {"version": _FORMAT_VERSION, "fingerprint": digest, "chunk_size": chunk_size,
-             "n_points": n_points, "n_chunks": n_chunks, "description": description},
-            sort_keys=True, indent=1, default=_json_default))
+        write_text_atomic(
+            os.path.join(directory, _MANIFEST),
+            json.dumps(
+                {
+                    "version": _FORMAT_VERSION,
+                    "fingerprint": digest,
+                    "chunk_size": chunk_size,
+                    "n_points": n_points,
+                    "n_chunks": n_chunks,
+                    "description": description,
+                },
+                sort_keys=True,
+                indent=1,
+                default=_json_default,
+            ),
+        )
     return chunk_size, set()
 
 
@@ -327,38 +371,55 @@ def run_sweep(
         raise ValueError(f"grid must be a jaxpend.Grid, got {type(grid).__name__}")
     spec = _normalise_outputs(outputs)
     n_points = grid.size
-    check_fits_in_memory(result_bytes(n_points, spec),
-                         f"{n_points} points x {format_bytes(result_bytes(1, spec))} each",
-                         advice="use fewer points or fewer samples")
+    check_fits_in_memory(
+        result_bytes(n_points, spec),
+        f"{n_points} points x {format_bytes(result_bytes(1, spec))} each",
+        advice="use fewer points or fewer samples",
+    )
     devices = jax.local_devices()
-    chunk = plan_chunk_size(n_points, spec, chunk_size=chunk_size,
-                            memory_fraction=memory_fraction, devices=devices)
+    chunk = plan_chunk_size(
+        n_points, spec, chunk_size=chunk_size, memory_fraction=memory_fraction, devices=devices
+    )
     n_chunks = -(-n_points // chunk)
     n_processes, process = jax.process_count(), jax.process_index()
     if n_processes > 1 and checkpoint is None:
-        raise ValueError("a sweep over several processes (jax.distributed) needs a checkpoint "
-                         "directory on a shared filesystem")
+        raise ValueError(
+            "a sweep over several processes (jax.distributed) needs a checkpoint "
+            "directory on a shared filesystem"
+        )
 
-    description = {"grid": grid.describe(),
-                   "outputs": {k: [list(t), d.str] for k, (t, d) in spec.items()},
-                   "kernel": fingerprint}
+    description = {
+        "grid": grid.describe(),
+        "outputs": {k: [list(t), d.str] for k, (t, d) in spec.items()},
+        "kernel": fingerprint,
+    }
     digest = fingerprint_of(description)
     finished = set()
     if checkpoint is not None:
         chunk, finished = _prepare_checkpoint(
-            checkpoint, resume=resume, description=description, digest=digest,
-            chunk_size=chunk, n_points=n_points, n_chunks=n_chunks, is_writer=process == 0)
+            checkpoint,
+            resume=resume,
+            description=description,
+            digest=digest,
+            chunk_size=chunk,
+            n_points=n_points,
+            n_chunks=n_chunks,
+            is_writer=process == 0,
+        )
         n_chunks = -(-n_points // chunk)
         if n_processes > 1:
             from jax.experimental import multihost_utils
 
             multihost_utils.sync_global_devices("jaxpend-sweep-manifest")
     if chunk % len(devices):
-        raise ValueError(f"chunk_size {chunk} (from the checkpoint) is not a multiple of the "
-                         f"{len(devices)} local devices; resume with the original device count")
+        raise ValueError(
+            f"chunk_size {chunk} (from the checkpoint) is not a multiple of the "
+            f"{len(devices)} local devices; resume with the original device count"
+        )
 
-    results = {name: np.empty((n_points, *trailing), dtype)
-               for name, (trailing, dtype) in spec.items()}
+    results = {
+        name: np.empty((n_points, *trailing), dtype) for name, (trailing, dtype) in spec.items()
+    }
     for index in sorted(finished):
         start, stop = index * chunk, min(n_points, (index + 1) * chunk)
         with np.load(_chunk_file(checkpoint, index)) as data:
@@ -369,15 +430,17 @@ def run_sweep(
 
     def sharding(ndim):
         return jax.sharding.NamedSharding(
-            mesh, jax.sharding.PartitionSpec(*([None] * (ndim - 1)), "batch"))
+            mesh, jax.sharding.PartitionSpec(*([None] * (ndim - 1)), "batch")
+        )
 
     def dispatch(index):
         start, stop = index * chunk, min(n_points, (index + 1) * chunk)
         model, (theta0, v0) = grid.model_and_state(start, stop)
         model = jax.tree_util.tree_map(lambda leaf: _pad(np.asarray(leaf), chunk), model)
         y0 = _pad(np.stack([theta0, v0]), chunk)
-        model = jax.tree_util.tree_map(lambda leaf: jax.device_put(leaf, sharding(leaf.ndim)),
-                                       model)
+        model = jax.tree_util.tree_map(
+            lambda leaf: jax.device_put(leaf, sharding(leaf.ndim)), model
+        )
         y0 = jax.device_put(y0, sharding(2))
         return index, start, stop, _apply_jit(kernel, model, y0)
 
@@ -390,8 +453,9 @@ def run_sweep(
         for name, (trailing, dtype) in spec.items():
             array = np.asarray(out[name])
             if array.shape != (chunk, *trailing):
-                raise ValueError(f"kernel output {name!r} has shape {array.shape}, expected "
-                                 f"{(chunk, *trailing)}")
+                raise ValueError(
+                    f"kernel output {name!r} has shape {array.shape}, expected {(chunk, *trailing)}"
+                )
             chunk_arrays[name] = array[: stop - start].astype(dtype, copy=False)
             results[name][start:stop] = chunk_arrays[name]
         if checkpoint is not None:
@@ -404,8 +468,13 @@ def run_sweep(
     mine = [i for i in range(n_chunks) if i % n_processes == process]
     todo = [i for i in mine if i not in finished]
     # Progress counts this process's share of the grid.
-    progress = _Progress(sum(size(i) for i in mine), len(mine), desc, quiet,
-                         initial=sum(size(i) for i in mine if i in finished))
+    progress = _Progress(
+        sum(size(i) for i in mine),
+        len(mine),
+        desc,
+        quiet,
+        initial=sum(size(i) for i in mine if i in finished),
+    )
     try:
         pending = None
         for index in todo:

@@ -109,24 +109,48 @@ def two_trajectory_lyapunov(
             f"need d0_lower <= d0 <= d0_upper, got d0_lower={d0_lower}, d0={d0}, "
             f"d0_upper={d0_upper}"
         )
-    for name, value, low in (("periods", periods, 1), ("transient", transient, 0),
-                             ("steps_per_period", steps_per_period, 1)):
+    for name, value, low in (
+        ("periods", periods, 1),
+        ("transient", transient, 0),
+        ("steps_per_period", steps_per_period, 1),
+    ):
         if isinstance(value, bool) or int(value) != value or value < low:
             raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
     dtype = resolve_dtype(precision)
     model = cast_model(model, dtype)
     y0, _ = batched_initial_state(model, y0, dtype)
     lam, estimates, rescalings, status = _two_trajectory(
-        model, y0, periods, transient, jnp.asarray(d0, dtype), jnp.asarray(d0_lower, dtype),
-        jnp.asarray(d0_upper, dtype), history, recentre, solver, steps_per_period,
+        model,
+        y0,
+        periods,
+        transient,
+        jnp.asarray(d0, dtype),
+        jnp.asarray(d0_lower, dtype),
+        jnp.asarray(d0_upper, dtype),
+        history,
+        recentre,
+        solver,
+        steps_per_period,
     )
-    return TwoTrajectoryLyapunov(lambda_max=lam, history=estimates, rescalings=rescalings,
-                                 status=status, precision=precision)
+    return TwoTrajectoryLyapunov(
+        lambda_max=lam, history=estimates, rescalings=rescalings, status=status, precision=precision
+    )
 
 
 @eqx.filter_jit
-def _two_trajectory(model, y0, periods, transient, d0, d0_lower, d0_upper, history, recentre,
-                    solver, steps_per_period):
+def _two_trajectory(
+    model,
+    y0,
+    periods,
+    transient,
+    d0,
+    d0_lower,
+    d0_upper,
+    history,
+    recentre,
+    solver,
+    steps_per_period,
+):
     shape = y0.shape[1:]
     dtype = y0.dtype
     period = jnp.broadcast_to(model.drive_period, shape)
@@ -143,8 +167,7 @@ def _two_trajectory(model, y0, periods, transient, d0, d0_lower, d0_upper, histo
 
     def one_period(carry, j):
         y, test, log_sum, count = carry
-        y, test = advance_one_period(pair_term, solver, steps_per_period, (y, test),
-                                     transient + j)
+        y, test = advance_one_period(pair_term, solver, steps_per_period, (y, test), transient + j)
         # Shift both angles by the same multiple of 2 pi: an unwrapped angle of a rotating
         # orbit grows without bound, and at |theta| ~ 1e4 its spacing of floats (2e-12)
         # would swamp a separation of d0_lower = 1e-12. The shift is exact in the

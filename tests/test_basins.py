@@ -18,8 +18,13 @@ T = 2 * np.pi / (2 / 3)
 @pytest.fixture(scope="module")
 def result():
     # 4 x 4 = 16 initial states, the same chunk shape as the other sweep tests.
-    return basins(theta0=np.linspace(-3.0, 3.0, 4), v0=np.linspace(-2.0, 2.0, 4), A=1.35,
-                  transient=200, samples=64)
+    return basins(
+        theta0=np.linspace(-3.0, 3.0, 4),
+        v0=np.linspace(-2.0, 2.0, 4),
+        A=1.35,
+        transient=200,
+        samples=64,
+    )
 
 
 def test_two_rotating_attractors_of_opposite_winding(result):
@@ -42,11 +47,13 @@ def test_attractors_are_mirror_images(result):
     mirrored = np.array([-ref[0, 0], -ref[0, 1]])
     mirrored[0] = np.mod(mirrored[0] + np.pi, 2 * np.pi) - np.pi
     # Advancing the mirrored state by T/2 at drive phase 0: the -1 cycle sits at t = kT.
-    np.testing.assert_allclose(mirrored, [result.attractor_theta[minus],
-                                          result.attractor_v[minus]], atol=1e-6)
+    np.testing.assert_allclose(
+        mirrored, [result.attractor_theta[minus], result.attractor_v[minus]], atol=1e-6
+    )
     assert np.round((ref[1, 0] - start[0]) / (2 * np.pi)) == 1
-    np.testing.assert_allclose(np.mod(ref[1, 0] - start[0] + np.pi, 2 * np.pi) - np.pi, 0,
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        np.mod(ref[1, 0] - start[0] + np.pi, 2 * np.pi) - np.pi, 0, atol=1e-6
+    )
     np.testing.assert_allclose(ref[1, 1], start[1], atol=1e-6)
 
 
@@ -66,7 +73,7 @@ def test_label_attractors_matches_up_to_tolerance():
     winding = np.array([1, 1, 0, 0, 0, -1])
     theta = np.array([0.5, 0.5 + 1e-5, 1.0, 1.0, np.nan, 0.5])
     v = np.array([1.0, 1.0, 0.0, 0.3, np.nan, 1.0])
-    labels, p, w, *_ , count = label_attractors(period, winding, theta, v)
+    labels, p, w, *_, count = label_attractors(period, winding, theta, v)
     # Points 0, 1 match; 2 and 3 differ in v by 0.3 >> 1e-3; 5 has the other winding.
     assert labels[0] == labels[1] and labels[4] == 0
     assert len({labels[0], labels[2], labels[3], labels[5]}) == 4

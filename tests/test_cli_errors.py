@@ -54,38 +54,58 @@ BASE = {
     "paper": ["--out", "OUT/figures"],
     "simulate": ["--t1", "5", "--n-save", "3", "--out", "OUT/s.npz"],
     "bifurcation": ["--A", "1.3:1.4:3", "--quiet", "--out", "OUT/b.npz"],
-    "period-map": ["--A", "1.3:1.4:3", "--omega", "0.6:0.7:2", "--quiet", "--out",
-                   "OUT/p.npz"],
+    "period-map": ["--A", "1.3:1.4:3", "--omega", "0.6:0.7:2", "--quiet", "--out", "OUT/p.npz"],
     "basins": ["--theta0", "-1:1:2", "--v0", "-1:1:2", "--quiet", "--out", "OUT/b.npz"],
     "lyapunov": ["--out", "OUT/l.npz"],
-    "lyapunov-map": ["--A", "1.3:1.4:2", "--omega", "0.6:0.7:2", "--quiet", "--out",
-                     "OUT/m.npz"],
+    "lyapunov-map": ["--A", "1.3:1.4:2", "--omega", "0.6:0.7:2", "--quiet", "--out", "OUT/m.npz"],
     "bench": ["--n", "2"],
 }
 
 # (flag, value, text the message must contain: the value, or its offending item).
 NUMBERS = [
-    ("--beta", "nan", "nan"), ("--beta", "inf", "inf"), ("--beta", "-inf", "-inf"),
+    ("--beta", "nan", "nan"),
+    ("--beta", "inf", "inf"),
+    ("--beta", "-inf", "-inf"),
     ("--beta", "1,nan", "nan"),
 ]
 RANGES = [
-    ("--beta", "0:1:0", "0:1:0"), ("--beta", "0:1:-3", "-3"), ("--beta", "0:1:2.5", "2.5"),
-    ("--beta", "0:x:3", "x"), ("--beta", "a:1:3", "a"), ("--beta", "0:1:", "0:1:"),
-    ("--beta", "1:2", "1:2"), ("--beta", "1:2:3:4", "1:2:3:4"),
+    ("--beta", "0:1:0", "0:1:0"),
+    ("--beta", "0:1:-3", "-3"),
+    ("--beta", "0:1:2.5", "2.5"),
+    ("--beta", "0:x:3", "x"),
+    ("--beta", "a:1:3", "a"),
+    ("--beta", "0:1:", "0:1:"),
+    ("--beta", "1:2", "1:2"),
+    ("--beta", "1:2:3:4", "1:2:3:4"),
 ]
-EMPTY = [("--beta", "", "''"), ("--beta", " ", "''"), ("--beta", "1,", "'1,'"),
-         ("--beta", ",", "','")]
+EMPTY = [
+    ("--beta", "", "''"),
+    ("--beta", " ", "''"),
+    ("--beta", "1,", "'1,'"),
+    ("--beta", ",", "','"),
+]
 POSITIVE = [
-    ("--L", "0", "0"), ("--L", "-1", "-1"), ("--L", "1,0", "0"), ("--g", "0", "0"),
-    ("--g", "-1:1:3", "-1"), ("--omega", "0", "0"), ("--omega", "-0.5", "-0.5"),
+    ("--L", "0", "0"),
+    ("--L", "-1", "-1"),
+    ("--L", "1,0", "0"),
+    ("--g", "0", "0"),
+    ("--g", "-1:1:3", "-1"),
+    ("--omega", "0", "0"),
+    ("--omega", "-0.5", "-0.5"),
 ]
 PRECISION = [("--precision", "float16", "float16"), ("--precision", "x64", "x64")]
-UNWRITABLE_FILE = [("--out", "/proc/version/x.npz", "/proc/version/x.npz"),
-                   ("--out", "/etc/hostname/x.npz", "/etc/hostname/x.npz")]
+UNWRITABLE_FILE = [
+    ("--out", "/proc/version/x.npz", "/proc/version/x.npz"),
+    ("--out", "/etc/hostname/x.npz", "/etc/hostname/x.npz"),
+]
 SWEEP = [
-    ("--samples", "0", "0"), ("--samples", "1", "1"), ("--samples", "x", "x"),
-    ("--transient", "-1", "-1"), ("--transient", "1.5", "1.5"),
-    ("--chunk-size", "0", "0"), ("--chunk-size", "-5", "-5"),
+    ("--samples", "0", "0"),
+    ("--samples", "1", "1"),
+    ("--samples", "x", "x"),
+    ("--transient", "-1", "-1"),
+    ("--transient", "1.5", "1.5"),
+    ("--chunk-size", "0", "0"),
+    ("--chunk-size", "-5", "-5"),
     *UNWRITABLE_FILE,
     ("--plot", "/proc/version/x.png", "/proc/version/x.png"),
     ("--checkpoint", "/proc/version/ck", "/proc/version/ck"),
@@ -94,34 +114,59 @@ SWEEP = [
 PARAMETERS = NUMBERS + RANGES + EMPTY + POSITIVE + PRECISION
 
 CASES = {
-    "paper": PARAMETERS + [
-        ("--samples", "0", "0"), ("--transient", "-1", "-1"),
+    "paper": PARAMETERS
+    + [
+        ("--samples", "0", "0"),
+        ("--transient", "-1", "-1"),
         ("--out", "/proc/version/figures", "/proc/version/figures"),
         ("--out", "/etc/hostname", "/etc/hostname"),
     ],
-    "simulate": PARAMETERS + UNWRITABLE_FILE + [
-        ("--n-save", "1", "1"), ("--n-save", "0", "0"), ("--t1", "inf", "inf"),
-        ("--t0", "nan", "nan"), ("--t1", "-5", "-5"), ("--t1", "1e300", "1e+300"), ("--rtol", "-1", "-1"),
-        ("--atol", "nan", "nan"), ("--steps-per-period", "0", "0"), ("--out", "/tmp", "/tmp"),
+    "simulate": PARAMETERS
+    + UNWRITABLE_FILE
+    + [
+        ("--n-save", "1", "1"),
+        ("--n-save", "0", "0"),
+        ("--t1", "inf", "inf"),
+        ("--t0", "nan", "nan"),
+        ("--t1", "-5", "-5"),
+        ("--t1", "1e300", "1e+300"),
+        ("--rtol", "-1", "-1"),
+        ("--atol", "nan", "nan"),
+        ("--steps-per-period", "0", "0"),
+        ("--out", "/tmp", "/tmp"),
     ],
     "bifurcation": PARAMETERS + SWEEP,
     "period-map": PARAMETERS + SWEEP,
     "basins": PARAMETERS + SWEEP,
-    "lyapunov": PARAMETERS + UNWRITABLE_FILE + [
-        ("--periods", "0", "0"), ("--periods", "1", "1"), ("--transient", "-1", "-1"),
-        ("--method", "foo", "foo"), ("--steps-per-period", "0", "0"),
+    "lyapunov": PARAMETERS
+    + UNWRITABLE_FILE
+    + [
+        ("--periods", "0", "0"),
+        ("--periods", "1", "1"),
+        ("--transient", "-1", "-1"),
+        ("--method", "foo", "foo"),
+        ("--steps-per-period", "0", "0"),
     ],
-    "lyapunov-map": PARAMETERS + SWEEP + [
-        ("--periods", "0", "0"), ("--periods", "1", "1"), ("--steps-per-period", "0", "0"),
+    "lyapunov-map": PARAMETERS
+    + SWEEP
+    + [
+        ("--periods", "0", "0"),
+        ("--periods", "1", "1"),
+        ("--steps-per-period", "0", "0"),
     ],
-    "bench": PRECISION + [
-        ("--n", "0", "0"), ("--repeats", "0", "0"), ("--odeint-subset", "0", "0"),
+    "bench": PRECISION
+    + [
+        ("--n", "0", "0"),
+        ("--repeats", "0", "0"),
+        ("--odeint-subset", "0", "0"),
         ("--steps-per-period", "0", "0"),
     ],
 }
 # Words with which every message says what is allowed (or why the value cannot be).
-ALLOWED = re.compile(r"allowed|must|expected|choose from|cannot write|is a directory|"
-                     r"not a directory|is not finite|is not a number")
+ALLOWED = re.compile(
+    r"allowed|must|expected|choose from|cannot write|is a directory|"
+    r"not a directory|is not finite|is not a number"
+)
 
 
 def test_every_subcommand_is_in_the_table():
@@ -147,12 +192,15 @@ def _run_in_process(argv, capsys):
     return code, capsys.readouterr()
 
 
-@pytest.mark.parametrize("command,flag,value,needle", [
-    (command, flag, value, needle) for command, cases in CASES.items()
-    for flag, value, needle in cases
-])
-def test_bad_input_exit_2_one_line_naming_the_flag(command, flag, value, needle, tmp_path,
-                                                   capsys):
+@pytest.mark.parametrize(
+    "command,flag,value,needle",
+    [
+        (command, flag, value, needle)
+        for command, cases in CASES.items()
+        for flag, value, needle in cases
+    ],
+)
+def test_bad_input_exit_2_one_line_naming_the_flag(command, flag, value, needle, tmp_path, capsys):
     base = [arg.replace("OUT", str(tmp_path)) for arg in BASE[command]]
     _COMPILED.clear()
     code, captured = _run_in_process([command, *base, f"{flag}={value}"], capsys)
@@ -173,15 +221,20 @@ def _simulate_bytes(members, n_save):
     return format_bytes(2 * members * n_save * 2 * 8)
 
 
-@pytest.mark.parametrize("argv,needle", [
-    (["simulate", "--A", "0:1:10000000"], _simulate_bytes(10**7, 20000)),
-    (["simulate", "--A", "0:1:1000", "--omega", "0.5:1:1000", "--n-save", "10000000"],
-     _simulate_bytes(10**6, 10**7)),
-    # bifurcation keeps (theta, v) samples per point: 10^7 x 10^5 x 16 B = 14.6 TiB.
-    (["bifurcation", "--A", "0:1:10000000", "--samples", "100000", "--quiet"], "14.6 TiB"),
-    # A range whose axis alone cannot be built: 10^12 float64 = 7.3 TiB.
-    (["period-map", "--A", "0:1:1000000000000", "--omega", "0:1:2"], "7.3 TiB"),
-])
+@pytest.mark.parametrize(
+    "argv,needle",
+    [
+        (["simulate", "--A", "0:1:10000000"], _simulate_bytes(10**7, 20000)),
+        (
+            ["simulate", "--A", "0:1:1000", "--omega", "0.5:1:1000", "--n-save", "10000000"],
+            _simulate_bytes(10**6, 10**7),
+        ),
+        # bifurcation keeps (theta, v) samples per point: 10^7 x 10^5 x 16 B = 14.6 TiB.
+        (["bifurcation", "--A", "0:1:10000000", "--samples", "100000", "--quiet"], "14.6 TiB"),
+        # A range whose axis alone cannot be built: 10^12 float64 = 7.3 TiB.
+        (["period-map", "--A", "0:1:1000000000000", "--omega", "0:1:2"], "7.3 TiB"),
+    ],
+)
 def test_oversize_work_is_refused_up_front(argv, needle, tmp_path, capsys):
     _COMPILED.clear()
     code, captured = _run_in_process([*argv, "--out", str(tmp_path / "x.npz")], capsys)
@@ -193,14 +246,22 @@ def test_oversize_work_is_refused_up_front(argv, needle, tmp_path, capsys):
 
 def _cli(*args):
     env = {**os.environ, "JAX_PLATFORMS": "cpu", "JAXPEND_CACHE_DIR": "off"}
-    return subprocess.run([sys.executable, "-m", "jaxpend", *args], capture_output=True,
-                          text=True, env=env, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "jaxpend", *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["bifurcation", "--A", "1:2:3", "--samples", "0"], "--samples"),  # argparse's error
-    (["simulate", "--A", "0:1:10000000"], "would need"),  # the memory budget
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["bifurcation", "--A", "1:2:3", "--samples", "0"], "--samples"),  # argparse's error
+        (["simulate", "--A", "0:1:10000000"], "would need"),  # the memory budget
+    ],
+)
 def test_real_command_line_prints_one_line(args, needle, tmp_path):
     result = _cli(*args, "--out", str(tmp_path / "x.npz"))
     lines = result.stderr.strip().splitlines()

@@ -23,8 +23,14 @@ print(json.dumps({"path": path, **counts}))
 
 
 def _run(env):
-    out = subprocess.run([sys.executable, "-c", _PROGRAM], capture_output=True, text=True,
-                         env=env, timeout=120, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", _PROGRAM],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+        check=True,
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 

@@ -30,8 +30,12 @@ class DrivenLinear(eqx.Module):
     def __call__(self, t, y, args=None):
         m = np.asarray(self.matrix)
         drive = self.A * jnp.sin(self.omega * t)
-        return jnp.stack([float(m[0, 0]) * y[0] + float(m[0, 1]) * y[1],
-                          float(m[1, 0]) * y[0] + float(m[1, 1]) * y[1] + drive])
+        return jnp.stack(
+            [
+                float(m[0, 0]) * y[0] + float(m[0, 1]) * y[1],
+                float(m[1, 0]) * y[0] + float(m[1, 1]) * y[1] + drive,
+            ]
+        )
 
     @property
     def drive_period(self):
@@ -79,8 +83,9 @@ BATCH = {"A": (1.35, 1.5, 1.2, 1.5), "beta": (0.5, 0.5, 0.3, 0.7)}
 
 def _batch(**replace):
     values = {**BATCH, **replace}
-    return jaxpend.DampedDrivenPendulum(A=jnp.asarray(values["A"]),
-                                        beta=jnp.asarray(values["beta"]))
+    return jaxpend.DampedDrivenPendulum(
+        A=jnp.asarray(values["A"]), beta=jnp.asarray(values["beta"])
+    )
 
 
 @pytest.fixture(scope="module")
@@ -93,8 +98,9 @@ def test_pendulum_spectrum_sums_to_minus_beta_for_a_batch(pendulum_batch):
     # trace J = -beta at every point: the sum of the logs of the Gram-Schmidt stretches
     # is log|det| of the integrated propagator, whose error is Dopri8's truncation on
     # the volume (measured 1e-11 over 400 periods) plus one rounding per period.
-    np.testing.assert_allclose(np.asarray(result.exponents.sum(-1)),
-                               -np.asarray(BATCH["beta"]), atol=1e-9)
+    np.testing.assert_allclose(
+        np.asarray(result.exponents.sum(-1)), -np.asarray(BATCH["beta"]), atol=1e-9
+    )
     assert np.all(np.diff(np.asarray(result.exponents), axis=-1) <= 0)
     np.testing.assert_array_equal(np.asarray(result.status), 0)
 
@@ -104,17 +110,22 @@ def test_history_ends_on_the_result(pendulum_batch):
     assert result.history.shape == (4, SHORT["periods"], 2)
     assert result.theta.shape == (4, 4) and result.v.shape == (4, 4)
     # The last running estimate is the result (history is in Gram-Schmidt order).
-    np.testing.assert_allclose(np.sort(np.asarray(result.history[:, -1]), axis=-1)[:, ::-1],
-                               np.asarray(result.exponents), rtol=1e-14)
+    np.testing.assert_allclose(
+        np.sort(np.asarray(result.history[:, -1]), axis=-1)[:, ::-1],
+        np.asarray(result.exponents),
+        rtol=1e-14,
+    )
 
 
 def test_members_are_independent_of_their_batch_mates(pendulum_batch):
     # Same shapes and options as the fixture (no recompile), different batch-mates.
-    other = tangent_lyapunov(_batch(A=(1.1, 1.5, 1.4, 1.3), beta=(0.4, 0.5, 0.5, 0.2)),
-                             history=True, samples=4, **SHORT)
+    other = tangent_lyapunov(
+        _batch(A=(1.1, 1.5, 1.4, 1.3), beta=(0.4, 0.5, 0.5, 0.2)), history=True, samples=4, **SHORT
+    )
     # Member 1 (A = 1.5, beta = 0.5) does the same arithmetic whatever its batch-mates.
-    np.testing.assert_array_equal(np.asarray(other.exponents[1]),
-                                  np.asarray(pendulum_batch.exponents[1]))
+    np.testing.assert_array_equal(
+        np.asarray(other.exponents[1]), np.asarray(pendulum_batch.exponents[1])
+    )
 
 
 def test_usable_inside_jit(pendulum_batch):
@@ -134,8 +145,7 @@ def test_gram_schmidt_is_orthonormal_and_reconstructs():
     w[1] = w[0] + 1e-6 * w[1]  # nearly parallel: the re-orthogonalised case
     q, r = (np.asarray(x) for x in gram_schmidt(jnp.asarray(w)))
     gram = np.einsum("inb,jnb->ijb", q, q)
-    np.testing.assert_allclose(gram, np.broadcast_to(np.eye(2)[..., None], gram.shape),
-                               atol=1e-14)
+    np.testing.assert_allclose(gram, np.broadcast_to(np.eye(2)[..., None], gram.shape), atol=1e-14)
     # |det W| = r1 r2, the volume the exponents sum over (cancellation in det: 1e-10).
     det = w[0, 0] * w[1, 1] - w[0, 1] * w[1, 0]
     np.testing.assert_allclose(r[0] * r[1], jnp.abs(det), rtol=1e-8)
@@ -155,14 +165,16 @@ def _variational_dop853(A, omega, *, transient, periods, beta=0.5):
     T = 2 * np.pi / omega
     y = np.array([0.5, 0.0])
     if transient:
-        y = solve_ivp(state, (0, transient * T), y, method="DOP853", rtol=1e-12,
-                      atol=1e-12).y[:, -1]
+        y = solve_ivp(state, (0, transient * T), y, method="DOP853", rtol=1e-12, atol=1e-12).y[
+            :, -1
+        ]
     frame = np.asarray(initial_tangents(2, 2, (), jnp.float64))
     s = np.concatenate([y, frame[0], frame[1]])
     logs = np.zeros(2)
     for k in range(transient, transient + periods):
-        s = solve_ivp(full, (k * T, (k + 1) * T), s, method="DOP853", rtol=1e-12,
-                      atol=1e-12).y[:, -1]
+        s = solve_ivp(full, (k * T, (k + 1) * T), s, method="DOP853", rtol=1e-12, atol=1e-12).y[
+            :, -1
+        ]
         w1, w2 = s[2:4], s[4:6]
         r1 = np.linalg.norm(w1)
         w1 = w1 / r1
@@ -189,18 +201,23 @@ def test_agrees_with_dop853_on_the_variational_equations():
         np.testing.assert_allclose(got, expected, atol=1e-8)
 
 
-@pytest.mark.parametrize("kwargs,name", [
-    ({"periods": 0}, "periods"), ({"transient": -1}, "transient"), ({"k": 3}, "k must"),
-    ({"periods": 10, "renormalize_every": 3}, "renormalize_every"),
-    ({"periods": 10, "samples": 11}, "samples"), ({"precision": "float16"}, "precision"),
-])
+@pytest.mark.parametrize(
+    "kwargs,name",
+    [
+        ({"periods": 0}, "periods"),
+        ({"transient": -1}, "transient"),
+        ({"k": 3}, "k must"),
+        ({"periods": 10, "renormalize_every": 3}, "renormalize_every"),
+        ({"periods": 10, "samples": 11}, "samples"),
+        ({"precision": "float16"}, "precision"),
+    ],
+)
 def test_bad_arguments_raise_value_error_naming_them(kwargs, name):
     with pytest.raises(ValueError, match=name):
         tangent_lyapunov(jaxpend.DampedDrivenPendulum(), **kwargs)
 
 
-@pytest.mark.parametrize("kwargs", [{"d0": -1.0}, {"d0": 1e-9, "d0_lower": 1e-8},
-                                    {"periods": 0}])
+@pytest.mark.parametrize("kwargs", [{"d0": -1.0}, {"d0": 1e-9, "d0_lower": 1e-8}, {"periods": 0}])
 def test_two_trajectory_bad_arguments(kwargs):
     with pytest.raises(ValueError, match="d0|periods"):
         two_trajectory_lyapunov(jaxpend.DampedDrivenPendulum(), **kwargs)
@@ -250,8 +267,7 @@ def test_map_kernel_is_hashable_by_value():
 
 
 def test_cli_json_single_point(capsys):
-    assert main(["lyapunov", "--A", "1.35", "--periods", "60", "--transient", "0",
-                 "--json"]) == 0
+    assert main(["lyapunov", "--A", "1.35", "--periods", "60", "--transient", "0", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["method"] == "tangent" and summary["periods"] == 60
     assert summary["parameters"]["A"] == 1.35
@@ -261,18 +277,39 @@ def test_cli_json_single_point(capsys):
 
 def test_cli_range_writes_npz(tmp_path, capsys):
     out = tmp_path / "l.npz"
-    assert main(["lyapunov", "--A", "1.35,1.5", "--periods", "60", "--transient", "0",
-                 "--method", "two-trajectory", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "lyapunov",
+                "--A",
+                "1.35,1.5",
+                "--periods",
+                "60",
+                "--transient",
+                "0",
+                "--method",
+                "two-trajectory",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     data = np.load(out)
     assert data["lambda_max"].shape == (2,)
     np.testing.assert_array_equal(data["A"], [1.35, 1.5])
     assert str(data["method"]) == "two-trajectory"
 
 
-@pytest.mark.parametrize("argv", [["lyapunov", "--method", "bogus"],
-                                  ["lyapunov", "--periods", "0"],
-                                  ["lyapunov", "--d0", "1", "--method", "two-trajectory"],
-                                  ["lyapunov-map", "--A", "1:2:2", "--plot", "x.png"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["lyapunov", "--method", "bogus"],
+        ["lyapunov", "--periods", "0"],
+        ["lyapunov", "--d0", "1", "--method", "two-trajectory"],
+        ["lyapunov-map", "--A", "1:2:2", "--plot", "x.png"],
+    ],
+)
 def test_cli_bad_input_exits_2(argv, capsys):
     try:
         code = main(argv)
@@ -285,9 +322,27 @@ def test_cli_bad_input_exits_2(argv, capsys):
 def test_cli_map_npz_and_plot(tmp_path, capsys):
     out, png = tmp_path / "m.npz", tmp_path / "m.png"
     # omega = 2/3: A = 1.35 has period 1 and A = 1.45 period 2 (the paper's figures 7, 8).
-    assert main(["lyapunov-map", "--omega", f"{2 / 3!r},0.7", "--A", "1.35,1.45,1.5",
-                 "--periods", "300", "--transient", "0", "--quiet", "--out", str(out),
-                 "--plot", str(png)]) == 0
+    assert (
+        main(
+            [
+                "lyapunov-map",
+                "--omega",
+                f"{2 / 3!r},0.7",
+                "--A",
+                "1.35,1.45,1.5",
+                "--periods",
+                "300",
+                "--transient",
+                "0",
+                "--quiet",
+                "--out",
+                str(out),
+                "--plot",
+                str(png),
+            ]
+        )
+        == 0
+    )
     data = np.load(out)
     # Keys and the documented layout (len A, len omega) even with --omega given first.
     for key in ("A", "omega", "lambda_max", "lambda_2", "period"):

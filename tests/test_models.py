@@ -11,7 +11,9 @@ import jaxpend
 def test_oscillator_matches_cosine():
     # x(t) = x0 cos(sqrt(k/m) t); Dopri8 with 32 steps per period has a per-period error
     # ~1e-11 relative, so 5 periods of an amplitude-5 oscillation stay within 1e-8.
-    sol = jaxpend.simulate(jaxpend.SpringOscillator(k=9.0, m=1.0), (5.0, 0.0), 0.0, 10.0, n_save=1000)
+    sol = jaxpend.simulate(
+        jaxpend.SpringOscillator(k=9.0, m=1.0), (5.0, 0.0), 0.0, 10.0, n_save=1000
+    )
     ts = np.asarray(sol.ts)
     np.testing.assert_allclose(sol.ys[:, 0], 5.0 * np.cos(3.0 * ts), atol=1e-8)
     np.testing.assert_allclose(sol.ys[:, 1], -15.0 * np.sin(3.0 * ts), atol=1e-8)
@@ -23,8 +25,9 @@ def test_oscillator_period_is_two_pi_over_three():
 
 def _undamped(theta0, steps_per_period=32):
     model = jaxpend.DampedDrivenPendulum(beta=0.0, A=0.0)
-    sol = jaxpend.simulate(model, (theta0, 0.0), 0.0, 40.0, n_save=8001,
-                           steps_per_period=steps_per_period)
+    sol = jaxpend.simulate(
+        model, (theta0, 0.0), 0.0, 40.0, n_save=8001, steps_per_period=steps_per_period
+    )
     return np.asarray(sol.ts), np.asarray(sol.ys)
 
 
@@ -66,15 +69,17 @@ def test_small_angle_limit():
 
 
 def test_parameters_broadcast_into_a_batch():
-    model = jaxpend.DampedDrivenPendulum(A=jnp.linspace(1.0, 1.5, 7)[:, None],
-                                         omega=jnp.array([0.6, 0.7])[None, :])
+    model = jaxpend.DampedDrivenPendulum(
+        A=jnp.linspace(1.0, 1.5, 7)[:, None], omega=jnp.array([0.6, 0.7])[None, :]
+    )
     sol = jaxpend.simulate(model, (0.5, 0.0), 0.0, 10.0, n_save=11)
     assert sol.ys.shape == (7, 2, 11, 2)
     assert sol.status.shape == (7, 2)
 
 
-@pytest.mark.parametrize("name,value", [("L", -1.0), ("g", 0.0), ("omega", -0.1), ("A", np.nan),
-                                        ("beta", np.inf)])
+@pytest.mark.parametrize(
+    "name,value", [("L", -1.0), ("g", 0.0), ("omega", -0.1), ("A", np.nan), ("beta", np.inf)]
+)
 def test_bad_parameters_are_refused(name, value):
     with pytest.raises(ValueError, match=name):
         jaxpend.DampedDrivenPendulum(**{name: value})

@@ -64,7 +64,11 @@ def test_periods_are_the_papers(paper_run):
     # The paper: a closed loop (period 1), a second path (period doubling), period 4,
     # then chaos (no period <= 64 over the 5000 stroboscopic samples).
     assert {k: summary["periods"][k] for k in ("1.35", "1.45", "1.47", "1.5")} == {
-        "1.35": 1, "1.45": 2, "1.47": 4, "1.5": 0}
+        "1.35": 1,
+        "1.45": 2,
+        "1.47": 4,
+        "1.5": 0,
+    }
     assert summary["precision"] == "float64"
 
 
@@ -104,8 +108,9 @@ def test_paper_method_tight_when_eps_is_above_rounding(paper_run):
     keep = early & (np.asarray(result.separation) > 0)
     slope, intercept = np.polyfit(ts[keep], np.log(np.asarray(result.separation)[keep]), 1)
     assert result.fit_window == window and int(result.fit_samples) == keep.sum()
-    np.testing.assert_allclose([float(result.slope), float(result.intercept)],
-                               [slope, intercept], rtol=1e-9)
+    np.testing.assert_allclose(
+        [float(result.slope), float(result.intercept)], [slope, intercept], rtol=1e-9
+    )
 
 
 def test_paper_lyapunov_batched_members_match_scipy():
@@ -114,16 +119,20 @@ def test_paper_lyapunov_batched_members_match_scipy():
     # separations far above the trajectories' errors (~1e-11 rad): the chaotic one grows
     # from 1e-4, the periodic one decays to ~7e-9 rad by t = 30 s.
     amplitudes, eps, window = (1.5, 1.35), 1e-4, (0.0, 30.0)
-    result = paper_lyapunov(DampedDrivenPendulum(A=jnp.asarray(amplitudes)), eps=eps,
-                            t1=60.0, n_save=601, fit_window=window)
+    result = paper_lyapunov(
+        DampedDrivenPendulum(A=jnp.asarray(amplitudes)),
+        eps=eps,
+        t1=60.0,
+        n_save=601,
+        fit_window=window,
+    )
     assert result.separation.shape == (2, 601) and result.slope.shape == (2,)
     ts = np.asarray(result.ts)
     early = ts <= window[1]
     t_centred = ts[early] - ts[early].mean()
     for i, A in enumerate(amplitudes):
         reference, separation = _literal_lyapunov_scipy(A, 0.5, eps, ts[early], window)
-        relative = np.max(np.abs(np.asarray(result.separation[i])[early] - separation)
-                          / separation)
+        relative = np.max(np.abs(np.asarray(result.separation[i])[early] - separation) / separation)
         # 1e-11 rad of error on a separation >= 7e-9 rad: <= 3e-3 at worst (measured 3e-6).
         assert relative < 3e-3, (A, relative)
         # Least squares: a change of at most d = log(1 + relative) in every log-sample

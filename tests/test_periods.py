@@ -26,7 +26,7 @@ def test_synthetic_period(p):
 
 
 def test_smallest_period_wins_and_batches():
-    theta2, v2 = _cycle([(0.1, 1.0), (0.5, -1.0)], 32)   # also repeats with 4, 6, ...
+    theta2, v2 = _cycle([(0.1, 1.0), (0.5, -1.0)], 32)  # also repeats with 4, 6, ...
     theta3, v3 = _cycle([(0.1, 0.0), (0.2, 0.0), (0.3, 0.0)], 22)
     theta = np.stack([theta2, theta3[:64]])
     v = np.stack([v2, v3[:64]])
@@ -36,7 +36,7 @@ def test_smallest_period_wins_and_batches():
 def test_noise_below_and_above_tolerance():
     rng = np.random.default_rng(0)
     theta, v = _cycle([(1.0, 0.3), (-2.0, 0.1)], 32)
-    small = rng.uniform(-0.4 * TOL, 0.4 * TOL, size=(2, 64))   # differences <= 0.8 tol
+    small = rng.uniform(-0.4 * TOL, 0.4 * TOL, size=(2, 64))  # differences <= 0.8 tol
     large = rng.uniform(-5 * TOL, 5 * TOL, size=(2, 64))
     assert int(detect_period(theta + small[0], v + small[1], max_period=32)) == 2
     assert int(detect_period(theta + large[0], v + large[1], max_period=32)) == 0

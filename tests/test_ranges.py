@@ -38,8 +38,9 @@ def test_non_numbers_are_refused_naming_the_flag(junk):
         parse_values(f"1,{junk}", "--omega")
 
 
-@pytest.mark.parametrize("text", ["nan", "inf", "1:-inf:3", "1,nan", "", "1,,2", "1:2", "1:2:3:4",
-                                  "0:1:2.5"])
+@pytest.mark.parametrize(
+    "text", ["nan", "inf", "1:-inf:3", "1,nan", "", "1,,2", "1:2", "1:2:3:4", "0:1:2.5"]
+)
 def test_malformed_values_are_refused(text):
     with pytest.raises(UsageError):
         parse_values(text, "--A")

@@ -51,30 +51,43 @@ API_CASES = {
     "simulate t1=nan": (lambda: jp.simulate(_pendulum(), t1=NAN), "t1"),
     "simulate t1<t0": (lambda: jp.simulate(_pendulum(), (0.5, 0.0), 5.0, 1.0), "t0"),
     "simulate y0 nan": (lambda: jp.simulate(_pendulum(), (NAN, 0.0)), "y0"),
-    "simulate y0 inf in batch": (lambda: jp.simulate(_pendulum(), (np.array([0.1, INF]), 0.0)),
-                                 "y0"),
+    "simulate y0 inf in batch": (
+        lambda: jp.simulate(_pendulum(), (np.array([0.1, INF]), 0.0)),
+        "y0",
+    ),
     "simulate ts outside": (lambda: jp.simulate(_pendulum(), t1=1.0, ts=[2.0]), "ts"),
     "simulate max_steps=0": (lambda: jp.simulate(_pendulum(), max_steps=0), "max_steps"),
     "simulate t1=1e300": (lambda: jp.simulate(_pendulum(), t1=1e300), "t1"),
     "simulate dt0=0": (lambda: jp.simulate(_pendulum(), dt0=0.0), "dt0"),
-    "simulate steps_per_period=0": (lambda: jp.simulate(_pendulum(), steps_per_period=0),
-                                    "steps_per_period"),
+    "simulate steps_per_period=0": (
+        lambda: jp.simulate(_pendulum(), steps_per_period=0),
+        "steps_per_period",
+    ),
     "simulate precision": (lambda: jp.simulate(_pendulum(), precision="float16"), "precision"),
     "stroboscope samples=0": (lambda: jp.stroboscope(_pendulum(), samples=0), "samples"),
-    "stroboscope transient=-1": (lambda: jp.stroboscope(_pendulum(), transient=-1),
-                                 "transient"),
+    "stroboscope transient=-1": (lambda: jp.stroboscope(_pendulum(), transient=-1), "transient"),
     "stroboscope y0 inf": (lambda: jp.stroboscope(_pendulum(), (INF, 0.0)), "y0"),
     "stroboscope precision": (lambda: jp.stroboscope(_pendulum(), precision="x"), "precision"),
-    "detect_period tol=nan": (lambda: jp.detect_period(np.zeros(8), np.zeros(8), tol=NAN,
-                                                       max_period=2), "tol"),
-    "detect_period tol<0": (lambda: jp.detect_period(np.zeros(8), np.zeros(8), tol=-1.0,
-                                                     max_period=2), "tol"),
-    "detect_period shapes": (lambda: jp.detect_period(np.zeros(8), np.zeros(7),
-                                                      max_period=2), "theta and v"),
-    "detect_period max_period": (lambda: jp.detect_period(np.zeros(8), np.zeros(8),
-                                                          max_period=8), "max_period"),
-    "rotation_number shapes": (lambda: jp.rotation_number(np.zeros((3, 7), np.int32),
-                                                          np.zeros(4, np.int32)), "turns"),
+    "detect_period tol=nan": (
+        lambda: jp.detect_period(np.zeros(8), np.zeros(8), tol=NAN, max_period=2),
+        "tol",
+    ),
+    "detect_period tol<0": (
+        lambda: jp.detect_period(np.zeros(8), np.zeros(8), tol=-1.0, max_period=2),
+        "tol",
+    ),
+    "detect_period shapes": (
+        lambda: jp.detect_period(np.zeros(8), np.zeros(7), max_period=2),
+        "theta and v",
+    ),
+    "detect_period max_period": (
+        lambda: jp.detect_period(np.zeros(8), np.zeros(8), max_period=8),
+        "max_period",
+    ),
+    "rotation_number shapes": (
+        lambda: jp.rotation_number(np.zeros((3, 7), np.int32), np.zeros(4, np.int32)),
+        "turns",
+    ),
     "bifurcation nothing swept": (lambda: jp.bifurcation(A=1.0), "swept"),
     "bifurcation transient=-1": (lambda: jp.bifurcation(A=A3, transient=-1), "transient"),
     "bifurcation samples=1": (lambda: jp.bifurcation(A=A3, samples=1), "samples"),
@@ -91,31 +104,46 @@ API_CASES = {
     "OrbitKernel tol=0": (lambda: jp.OrbitKernel(tol=0.0), "tol"),
     "OrbitKernel samples=1": (lambda: jp.OrbitKernel(samples=1), "samples"),
     "sweep_orbits not a grid": (lambda: jp.sweep_orbits("A=1:2:3"), "grid"),
-    "sweep_orbits memory_fraction": (lambda: jp.sweep_orbits(_grid(), memory_fraction=0.0),
-                                     "memory_fraction"),
-    "run_sweep chunk_size=0": (lambda: jp.run_sweep(_grid(), jp.OrbitKernel(),
-                                                    outputs=jp.OrbitKernel().outputs(),
-                                                    chunk_size=0), "chunk_size"),
-    "run_sweep no outputs": (lambda: jp.run_sweep(_grid(), jp.OrbitKernel(), outputs={}),
-                             "outputs"),
-    "tangent_lyapunov periods=0": (lambda: jp.tangent_lyapunov(_pendulum(), periods=0),
-                                   "periods"),
-    "tangent_lyapunov transient=-1": (lambda: jp.tangent_lyapunov(_pendulum(), transient=-1),
-                                      "transient"),
-    "tangent_lyapunov precision": (lambda: jp.tangent_lyapunov(_pendulum(), precision="f"),
-                                   "precision"),
+    "sweep_orbits memory_fraction": (
+        lambda: jp.sweep_orbits(_grid(), memory_fraction=0.0),
+        "memory_fraction",
+    ),
+    "run_sweep chunk_size=0": (
+        lambda: jp.run_sweep(
+            _grid(), jp.OrbitKernel(), outputs=jp.OrbitKernel().outputs(), chunk_size=0
+        ),
+        "chunk_size",
+    ),
+    "run_sweep no outputs": (
+        lambda: jp.run_sweep(_grid(), jp.OrbitKernel(), outputs={}),
+        "outputs",
+    ),
+    "tangent_lyapunov periods=0": (lambda: jp.tangent_lyapunov(_pendulum(), periods=0), "periods"),
+    "tangent_lyapunov transient=-1": (
+        lambda: jp.tangent_lyapunov(_pendulum(), transient=-1),
+        "transient",
+    ),
+    "tangent_lyapunov precision": (
+        lambda: jp.tangent_lyapunov(_pendulum(), precision="f"),
+        "precision",
+    ),
     "tangent_lyapunov y0 nan": (lambda: jp.tangent_lyapunov(_pendulum(), (NAN, 0.0)), "y0"),
     "two_trajectory d0=nan": (lambda: jp.two_trajectory_lyapunov(_pendulum(), d0=NAN), "d0"),
-    "two_trajectory periods=0": (lambda: jp.two_trajectory_lyapunov(_pendulum(), periods=0),
-                                 "periods"),
-    "two_trajectory transient=-1": (lambda: jp.two_trajectory_lyapunov(_pendulum(),
-                                                                       transient=-1),
-                                    "transient"),
+    "two_trajectory periods=0": (
+        lambda: jp.two_trajectory_lyapunov(_pendulum(), periods=0),
+        "periods",
+    ),
+    "two_trajectory transient=-1": (
+        lambda: jp.two_trajectory_lyapunov(_pendulum(), transient=-1),
+        "transient",
+    ),
     "paper_lyapunov t1=inf": (lambda: jp.paper_lyapunov(_pendulum(), t1=INF), "t1"),
     "paper_lyapunov eps=0": (lambda: jp.paper_lyapunov(_pendulum(), eps=0.0), "eps"),
     "paper_lyapunov n_save=1": (lambda: jp.paper_lyapunov(_pendulum(), n_save=1), "n_save"),
-    "paper_lyapunov precision": (lambda: jp.paper_lyapunov(_pendulum(), precision="f"),
-                                 "precision"),
+    "paper_lyapunov precision": (
+        lambda: jp.paper_lyapunov(_pendulum(), precision="f"),
+        "precision",
+    ),
 }
 
 
@@ -126,14 +154,21 @@ def test_public_function_refuses_bad_input_naming_the_argument(name):
         call()
 
 
-@pytest.mark.parametrize("call,needle", [
-    # 10^6 members x 10^6 saved times x (theta, v) x 8 B, held twice: 29.1 TiB.
-    (lambda: jp.simulate(_pendulum(A=jnp.zeros(10**6)), n_save=10**6),
-     r"would need 29\.1 TiB \(1000000 members x 1000000 saved times"),
-    # 10^6 members x 10^7 samples x (8 + 8 + 4) B: 181.9 TiB.
-    (lambda: jp.stroboscope(_pendulum(A=jnp.zeros(10**6)), samples=10**7),
-     r"would need 181\.9 TiB \(1000000 members x 10000000 samples"),
-])
+@pytest.mark.parametrize(
+    "call,needle",
+    [
+        # 10^6 members x 10^6 saved times x (theta, v) x 8 B, held twice: 29.1 TiB.
+        (
+            lambda: jp.simulate(_pendulum(A=jnp.zeros(10**6)), n_save=10**6),
+            r"would need 29\.1 TiB \(1000000 members x 1000000 saved times",
+        ),
+        # 10^6 members x 10^7 samples x (8 + 8 + 4) B: 181.9 TiB.
+        (
+            lambda: jp.stroboscope(_pendulum(A=jnp.zeros(10**6)), samples=10**7),
+            r"would need 181\.9 TiB \(1000000 members x 10000000 samples",
+        ),
+    ],
+)
 def test_oversize_api_calls_are_refused_with_the_numbers(call, needle):
     with pytest.raises(ValueError, match=needle + r".* of memory is available"):
         call()
@@ -190,10 +225,19 @@ def test_same_command_twice_writes_identical_bytes(tmp_path):
     flags = [*BIFURCATION, "--A", "1.40,1.45"]
     assert main([*flags, "--out", str(here)]) == 0
     # One host device, as in this process: the same machine configuration.
-    env = {**os.environ, "JAX_PLATFORMS": "cpu", "JAXPEND_CACHE_DIR": "off",
-           "JAXPEND_HOST_DEVICES": "1"}
+    env = {
+        **os.environ,
+        "JAX_PLATFORMS": "cpu",
+        "JAXPEND_CACHE_DIR": "off",
+        "JAXPEND_HOST_DEVICES": "1",
+    }
     env.pop("XLA_FLAGS", None)
-    result = subprocess.run([sys.executable, "-m", "jaxpend", *flags, "--out", str(there)],
-                            capture_output=True, text=True, env=env, timeout=120)
+    result = subprocess.run(
+        [sys.executable, "-m", "jaxpend", *flags, "--out", str(there)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
     assert result.returncode == 0, result.stderr
     assert here.read_bytes() == there.read_bytes()

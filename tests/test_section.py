@@ -8,10 +8,13 @@ import jaxpend
 
 def test_samples_are_the_states_at_whole_drive_periods():
     amplitudes = jnp.array([1.2, 1.35])
-    section = jaxpend.stroboscope(jaxpend.DampedDrivenPendulum(A=amplitudes), transient=3, samples=4)
+    section = jaxpend.stroboscope(
+        jaxpend.DampedDrivenPendulum(A=amplitudes), transient=3, samples=4
+    )
     period = 3 * np.pi  # 2 pi / (2/3)
-    sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=amplitudes), t1=7 * period,
-                           ts=period * np.arange(3, 7))
+    sol = jaxpend.simulate(
+        jaxpend.DampedDrivenPendulum(A=amplitudes), t1=7 * period, ts=period * np.arange(3, 7)
+    )
     # Two different integration paths (phase time vs physical time, and Dopri8's dense
     # output at the save times) of the same method: they agree to its error, ~1e-9.
     np.testing.assert_allclose(section.theta, jaxpend.wrap_angle(sol.ys[..., 0]), atol=1e-8)
@@ -20,8 +23,10 @@ def test_samples_are_the_states_at_whole_drive_periods():
     wrapped_jumps = np.diff(np.asarray(section.theta), axis=-1)
     # turns counts the whole turns that the wrap removed between consecutive samples.
     np.testing.assert_allclose(
-        2 * np.pi * np.asarray(section.turns) + wrapped_jumps, np.diff(np.asarray(sol.ys[..., 0]), axis=-1),
-        atol=1e-8)
+        2 * np.pi * np.asarray(section.turns) + wrapped_jumps,
+        np.diff(np.asarray(sol.ys[..., 0]), axis=-1),
+        atol=1e-8,
+    )
     assert unwrapped_turns.shape == section.turns.shape
 
 

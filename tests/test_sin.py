@@ -7,12 +7,14 @@ import numpy as np
 from jaxpend._sin import FAST_SIN_MAX_ABS_ARG, fast_cos, fast_sin, sin
 
 RNG = np.random.default_rng(0)
-ARGUMENTS = np.concatenate([
-    np.linspace(-7.0, 7.0, 20001),
-    RNG.uniform(-2000.0, 2000.0, 200_000),
-    RNG.uniform(-FAST_SIN_MAX_ABS_ARG, FAST_SIN_MAX_ABS_ARG, 100_000),
-    np.pi / 2 * np.arange(-1000, 1000),  # quadrant boundaries, where reduction is hardest
-])
+ARGUMENTS = np.concatenate(
+    [
+        np.linspace(-7.0, 7.0, 20001),
+        RNG.uniform(-2000.0, 2000.0, 200_000),
+        RNG.uniform(-FAST_SIN_MAX_ABS_ARG, FAST_SIN_MAX_ABS_ARG, 100_000),
+        np.pi / 2 * np.arange(-1000, 1000),  # quadrant boundaries, where reduction is hardest
+    ]
+)
 
 
 def _ulps(value, reference):
@@ -29,7 +31,9 @@ def test_fast_sin_within_two_ulp():
 
 
 def test_fast_cos_and_the_derivative():
-    np.testing.assert_allclose(jax.jit(fast_cos)(ARGUMENTS), np.cos(ARGUMENTS), rtol=0, atol=2.3e-16)
+    np.testing.assert_allclose(
+        jax.jit(fast_cos)(ARGUMENTS), np.cos(ARGUMENTS), rtol=0, atol=2.3e-16
+    )
     derivative = jax.jit(jax.vmap(jax.grad(fast_sin)))(ARGUMENTS)
     np.testing.assert_allclose(derivative, np.cos(ARGUMENTS), rtol=0, atol=2.3e-16)
 

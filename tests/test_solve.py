@@ -5,9 +5,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import dop853, pendulum_rhs
 
 import jaxpend
-from helpers import dop853, pendulum_rhs
 
 AMPLITUDES = np.array([1.0, 1.2, 1.35, 1.45, 1.5])
 # One span and one batch shape for most tests here, so that they share one compile.
@@ -52,8 +52,11 @@ def test_failed_member_is_isolated(five):
 def test_second_call_does_not_recompile(five):
     compiles = []
     jax.monitoring.register_event_duration_secs_listener(
-        lambda event, duration, **kwargs: compiles.append(event)
-        if event == "/jax/core/compile/backend_compile_duration" else None
+        lambda event, duration, **kwargs: (
+            compiles.append(event)
+            if event == "/jax/core/compile/backend_compile_duration"
+            else None
+        )
     )
     _five(beta=0.4).ys.block_until_ready()
     assert compiles == []
@@ -65,8 +68,13 @@ def test_observed_convergence_order(solver, order):
     steps = np.array([6, 8, 12, 16]) if order == 8 else np.array([12, 16, 24, 32])
     errors = []
     for n in steps:
-        sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=1.2), t1=30.0, ts=[30.0],
-                               solver=solver, steps_per_period=int(n))
+        sol = jaxpend.simulate(
+            jaxpend.DampedDrivenPendulum(A=1.2),
+            t1=30.0,
+            ts=[30.0],
+            solver=solver,
+            steps_per_period=int(n),
+        )
         errors.append(np.max(np.abs(np.asarray(sol.ys[-1]) - reference)))
     slope = -np.polyfit(np.log(steps), np.log(errors), 1)[0]
     # The asymptotic regime is reached within half an order at these step counts.
@@ -79,16 +87,23 @@ def test_default_accuracy_beats_odeint_defaults_at_t200():
     amplitudes = np.linspace(1.30, 1.40, 3)
     sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=jnp.asarray(amplitudes)), ts=[200.0])
     for i, amplitude in enumerate(amplitudes):
-        reference = dop853(pendulum_rhs(A=amplitude), (0.5, 0.0), [0.0, 200.0], rtol=1e-13, atol=1e-13)
+        reference = dop853(
+            pendulum_rhs(A=amplitude), (0.5, 0.0), [0.0, 200.0], rtol=1e-13, atol=1e-13
+        )
         assert np.max(np.abs(np.asarray(sol.ys[i, -1]) - reference[-1])) < 4e-7
 
 
-@pytest.mark.parametrize("controller", [diffrax.ConstantStepSize(),
-                                        diffrax.PIDController(rtol=1e-8, atol=1e-8)])
+@pytest.mark.parametrize(
+    "controller", [diffrax.ConstantStepSize(), diffrax.PIDController(rtol=1e-8, atol=1e-8)]
+)
 def test_a_member_does_not_depend_on_its_batch_mates(controller):
     def chaotic_member(amplitudes, index):
-        sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=jnp.asarray(amplitudes)), t1=200.0,
-                               ts=[200.0], stepsize_controller=controller)
+        sol = jaxpend.simulate(
+            jaxpend.DampedDrivenPendulum(A=jnp.asarray(amplitudes)),
+            t1=200.0,
+            ts=[200.0],
+            stepsize_controller=controller,
+        )
         return np.asarray(sol.ys[index, -1])
 
     first = chaotic_member([1.5, 1.1, 1.2, 1.3], 0)
@@ -99,7 +114,9 @@ def test_a_member_does_not_depend_on_its_batch_mates(controller):
 
 
 def test_float32_is_an_option_and_is_reported():
-    sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=1.2), t1=20.0, n_save=5, precision="float32")
+    sol = jaxpend.simulate(
+        jaxpend.DampedDrivenPendulum(A=1.2), t1=20.0, n_save=5, precision="float32"
+    )
     assert sol.precision == "float32"
     assert sol.ys.dtype == jnp.float32
     reference = dop853(pendulum_rhs(A=1.2), (0.5, 0.0), np.asarray(sol.ts, dtype=float))
@@ -112,9 +129,15 @@ def test_float64_is_the_default():
     assert sol.precision == "float64" and sol.ys.dtype == jnp.float64
 
 
-@pytest.mark.parametrize("kwargs,match", [({"n_save": 1}, "n_save"), ({"t1": -1.0}, "t1"),
-                                          ({"precision": "float16"}, "precision"),
-                                          ({"steps_per_period": 0}, "steps_per_period")])
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"n_save": 1}, "n_save"),
+        ({"t1": -1.0}, "t1"),
+        ({"precision": "float16"}, "precision"),
+        ({"steps_per_period": 0}, "steps_per_period"),
+    ],
+)
 def test_bad_arguments_are_refused(kwargs, match):
     with pytest.raises(ValueError, match=match):
         jaxpend.simulate(jaxpend.DampedDrivenPendulum(), **kwargs)

@@ -35,8 +35,11 @@ MAX_BORDER_DIFFERENCES = 2
 
 
 def _subprocess_env(devices: int) -> dict:
-    env = dict(os.environ, JAX_PLATFORMS="cpu",
-               XLA_FLAGS=f"--xla_force_host_platform_device_count={devices}")
+    env = dict(
+        os.environ,
+        JAX_PLATFORMS="cpu",
+        XLA_FLAGS=f"--xla_force_host_platform_device_count={devices}",
+    )
     env.pop("PYTEST_CURRENT_TEST", None)
     return env
 
@@ -66,22 +69,45 @@ def test_reference_resolves_the_cascade(reference):
 def test_chunk_size_invariance(reference):
     # The first 12 points in chunks of 8: a full chunk and one padded from 4 to 8.
     other = sweep_orbits(Grid({"A": A_VALUES[:12]}), chunk_size=8, **SETTINGS)
-    _assert_same_results(reference.theta[:12], reference.v[:12], reference.period[:12],
-                         other.theta, other.v, other.period)
+    _assert_same_results(
+        reference.theta[:12],
+        reference.v[:12],
+        reference.period[:12],
+        other.theta,
+        other.v,
+        other.period,
+    )
 
 
 def test_device_count_invariance(reference, tmp_path):
     out = tmp_path / "four.npz"
-    command = [sys.executable, "-m", "jaxpend", "bifurcation", "--A", "1.40:1.48:16",
-               "--transient", "200", "--samples", "64", "--chunk-size", "8", "--quiet",
-               "--json", "--out", str(out)]
-    done = subprocess.run(command, env=_subprocess_env(4), capture_output=True, text=True,
-                          timeout=120)
+    command = [
+        sys.executable,
+        "-m",
+        "jaxpend",
+        "bifurcation",
+        "--A",
+        "1.40:1.48:16",
+        "--transient",
+        "200",
+        "--samples",
+        "64",
+        "--chunk-size",
+        "8",
+        "--quiet",
+        "--json",
+        "--out",
+        str(out),
+    ]
+    done = subprocess.run(
+        command, env=_subprocess_env(4), capture_output=True, text=True, timeout=120
+    )
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["devices"] == 4
     with np.load(out) as data:
-        _assert_same_results(reference.theta, reference.v, reference.period,
-                             data["theta"], data["v"], data["period"])
+        _assert_same_results(
+            reference.theta, reference.v, reference.period, data["theta"], data["v"], data["period"]
+        )
 
 
 def test_result_memory_is_grid_times_samples():
@@ -118,8 +144,18 @@ def test_oversize_result_is_refused_before_any_work():
 
 
 def test_oversize_cli_is_one_line_exit_2(tmp_path, capsys):
-    code = main(["bifurcation", "--A", "0:1:10000000", "--samples", "100000", "--quiet",
-                 "--out", str(tmp_path / "x.npz")])
+    code = main(
+        [
+            "bifurcation",
+            "--A",
+            "0:1:10000000",
+            "--samples",
+            "100000",
+            "--quiet",
+            "--out",
+            str(tmp_path / "x.npz"),
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "would need" in err and "available" in err
 
@@ -147,18 +183,28 @@ def test_progress_lines_without_a_tty(capsys):
 
 def test_checkpoint_refuses_overwrite_and_other_parameters(reference, tmp_path):
     directory = str(tmp_path / "ckpt")
-    first = sweep_orbits(Grid({"A": A_VALUES}), chunk_size=16, checkpoint=directory,
-                         **SETTINGS)
+    first = sweep_orbits(Grid({"A": A_VALUES}), chunk_size=16, checkpoint=directory, **SETTINGS)
     np.testing.assert_array_equal(first.theta, reference.theta)
     assert sorted(os.listdir(directory)) == ["chunk-000000.npz", "manifest.json"]
     with pytest.raises(ValueError, match="holds an unfinished sweep; pass resume=True"):
         sweep_orbits(Grid({"A": A_VALUES}), chunk_size=16, checkpoint=directory, **SETTINGS)
     with pytest.raises(ValueError, match=r"different parameters \(differing: kernel\)"):
-        sweep_orbits(Grid({"A": A_VALUES}), chunk_size=16, checkpoint=directory,
-                     resume=True, transient=201, samples=64)
+        sweep_orbits(
+            Grid({"A": A_VALUES}),
+            chunk_size=16,
+            checkpoint=directory,
+            resume=True,
+            transient=201,
+            samples=64,
+        )
     with pytest.raises(ValueError, match=r"different parameters \(differing: grid\)"):
-        sweep_orbits(Grid({"A": A_VALUES + 1e-3}), chunk_size=16, checkpoint=directory,
-                     resume=True, **SETTINGS)
+        sweep_orbits(
+            Grid({"A": A_VALUES + 1e-3}),
+            chunk_size=16,
+            checkpoint=directory,
+            resume=True,
+            **SETTINGS,
+        )
     # Resuming a finished checkpoint computes nothing and returns the same bits.
     again = sweep_orbits(Grid({"A": A_VALUES}), checkpoint=directory, resume=True, **SETTINGS)
     np.testing.assert_array_equal(again.theta, reference.theta)
@@ -168,18 +214,32 @@ def test_killed_sweep_resumes_bit_for_bit(tmp_path, capsys):
     """kill -9 a CLI sweep mid-way, resume it, compare with an uninterrupted run."""
     # 96 points in chunks of 8: 12 chunks of ~0.1 s each after the compile, so the
     # kill lands mid-sweep.
-    flags = ["--A", "1.40:1.48:96", "--transient", "200", "--samples", "64",
-             "--chunk-size", "8", "--quiet"]
+    flags = [
+        "--A",
+        "1.40:1.48:96",
+        "--transient",
+        "200",
+        "--samples",
+        "64",
+        "--chunk-size",
+        "8",
+        "--quiet",
+    ]
     killed = tmp_path / "killed.npz"
     partial = str(killed) + ".partial"
-    process = subprocess.Popen([sys.executable, "-m", "jaxpend", "bifurcation", *flags,
-                                "--out", str(killed)], env=_subprocess_env(1),
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "jaxpend", "bifurcation", *flags, "--out", str(killed)],
+        env=_subprocess_env(1),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     deadline = time.monotonic() + 120
     try:
         while time.monotonic() < deadline and process.poll() is None:
-            if os.path.isdir(partial) and sum(
-                    name.startswith("chunk-") for name in os.listdir(partial)) >= 3:
+            if (
+                os.path.isdir(partial)
+                and sum(name.startswith("chunk-") for name in os.listdir(partial)) >= 3
+            ):
                 break
             time.sleep(0.005)
         assert process.poll() is None, "the sweep finished before it could be killed"
@@ -198,8 +258,10 @@ def test_killed_sweep_resumes_bit_for_bit(tmp_path, capsys):
     # Without --resume the unfinished sweep is refused; with other parameters too.
     assert main(["bifurcation", *flags, "--out", str(killed)]) == 2
     assert "--resume" in capsys.readouterr().err
-    assert main(["bifurcation", *flags[:-1], "--transient", "201", "--resume",
-                 "--out", str(killed)]) == 2
+    assert (
+        main(["bifurcation", *flags[:-1], "--transient", "201", "--resume", "--out", str(killed)])
+        == 2
+    )
     assert "different parameters" in capsys.readouterr().err
 
     assert main(["bifurcation", *flags, "--resume", "--out", str(killed)]) == 0

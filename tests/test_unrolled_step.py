@@ -26,16 +26,20 @@ def _periods(solver, model, y0, generic):
     if generic:
         _stepping._explicit_tableau = lambda solver: None
     try:
-        fn = jax.jit(lambda y: jax.lax.fori_loop(
-            0, 3, lambda k, y: advance_one_period(term, solver, 32, y, k), y))
+        fn = jax.jit(
+            lambda y: jax.lax.fori_loop(
+                0, 3, lambda k, y: advance_one_period(term, solver, 32, y, k), y
+            )
+        )
         return np.asarray(fn(y0))
     finally:
         _stepping._explicit_tableau = original
 
 
 @pytest.mark.parametrize("precision", ["float64", "float32"])
-@pytest.mark.parametrize("solver", [diffrax.Dopri8(), diffrax.Tsit5(), diffrax.Heun()],
-                         ids=["dopri8", "tsit5", "heun"])
+@pytest.mark.parametrize(
+    "solver", [diffrax.Dopri8(), diffrax.Tsit5(), diffrax.Heun()], ids=["dopri8", "tsit5", "heun"]
+)
 def test_advance_one_period_matches_diffrax_step(solver, precision):
     dtype = jnp.float64 if precision == "float64" else jnp.float32
     model = cast_model(jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.25])), dtype)

@@ -8,7 +8,16 @@ import sys
 from ._common import UsageError
 
 # Subcommand modules, in the order `jaxpend --help` lists them.
-SUBCOMMANDS = ["paper", "simulate", "lyapunov", "lyapunov-map", "bifurcation", "period-map", "basins", "bench"]
+SUBCOMMANDS = [
+    "paper",
+    "simulate",
+    "lyapunov",
+    "lyapunov-map",
+    "bifurcation",
+    "period-map",
+    "basins",
+    "bench",
+]
 
 
 class _Parser(argparse.ArgumentParser):

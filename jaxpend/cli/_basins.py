@@ -15,7 +15,8 @@ from ._sweep_flags import (
 
 def add_parser(subparsers):
     parser = subparsers.add_parser(
-        "basins", help="basins of attraction over initial states (npz, png)",
+        "basins",
+        help="basins of attraction over initial states (npz, png)",
         description="Label every initial state of a (theta0, v0) grid (e.g. --theta0 "
         "-3.14:3.14:400 --v0 -3:3:400 --A 1.35) by the attractor it settles on: its period, "
         "winding and stroboscopic cycle, matched across points up to phase. Writes theta0, "
@@ -38,8 +39,10 @@ def run(args) -> int:
 
     grid = grid_from_args(args)
     if set(grid.axes) != {"theta0", "v0"}:
-        raise UsageError("basins needs range flags for --theta0 and --v0 and single values for "
-                         f"the rest, got axes {', '.join('--' + n for n in grid.axes) or 'none'}")
+        raise UsageError(
+            "basins needs range flags for --theta0 and --v0 and single values for "
+            f"the rest, got axes {', '.join('--' + n for n in grid.axes) or 'none'}"
+        )
     checkpoint = check_sweep_paths(args)
     result = basins(**sweep_keywords(args, checkpoint), **grid_keywords(grid))
     if not is_main_process():
@@ -53,15 +56,24 @@ def run(args) -> int:
     if result.orbits.failed:
         print(f"jaxpend basins: {result.orbits.failures()}", file=sys.stderr)
     if args.json:
-        print_json({"out": args.out, "plot": args.plot, "devices": _device_count(),
-                    "grid_shape": list(grid.shape),
-                    "failed": result.orbits.failed, "attractors": result.describe(),
-                    "attractor_period": result.attractor_period,
-                    "attractor_winding": result.attractor_winding,
-                    "attractor_count": result.attractor_count})
+        print_json(
+            {
+                "out": args.out,
+                "plot": args.plot,
+                "devices": _device_count(),
+                "grid_shape": list(grid.shape),
+                "failed": result.orbits.failed,
+                "attractors": result.describe(),
+                "attractor_period": result.attractor_period,
+                "attractor_winding": result.attractor_winding,
+                "attractor_count": result.attractor_count,
+            }
+        )
     else:
-        print(f"wrote {args.out}: label {result.labels.shape}"
-              + (f"; figure {args.plot}" if args.plot else ""))
+        print(
+            f"wrote {args.out}: label {result.labels.shape}"
+            + (f"; figure {args.plot}" if args.plot else "")
+        )
         for line in result.describe():
             print("  " + line)
     return 0

@@ -16,7 +16,8 @@ from ._sweep_flags import (
 
 def add_parser(subparsers):
     parser = subparsers.add_parser(
-        "bifurcation", help="orbit diagram over one swept parameter (npz, png)",
+        "bifurcation",
+        help="orbit diagram over one swept parameter (npz, png)",
         description="Stroboscopic samples after a transient for every value of one swept "
         "parameter (e.g. --A 1.3:1.5:2000), with the detected period and rotation. Writes "
         "the swept values by name, theta and v (n, samples), period, rotating, winding, "
@@ -24,8 +25,9 @@ def add_parser(subparsers):
     )
     add_parameter_flags(parser)
     add_sweep_flags(parser)
-    add_output_flags(parser, out_default="bifurcation.npz",
-                     out_help="npz file (default bifurcation.npz)")
+    add_output_flags(
+        parser, out_default="bifurcation.npz", out_help="npz file (default bifurcation.npz)"
+    )
     parser.set_defaults(func=run)
 
 
@@ -39,9 +41,11 @@ def run(args) -> int:
 
     grid = grid_from_args(args)
     if len(grid.axes) != 1:
-        raise UsageError("bifurcation needs exactly one range or list flag (e.g. --A "
-                         f"1.3:1.5:2000), got {len(grid.axes)}: "
-                         f"{', '.join('--' + n for n in grid.axes) or 'none'}")
+        raise UsageError(
+            "bifurcation needs exactly one range or list flag (e.g. --A "
+            f"1.3:1.5:2000), got {len(grid.axes)}: "
+            f"{', '.join('--' + n for n in grid.axes) or 'none'}"
+        )
     checkpoint = check_sweep_paths(args)
     result = bifurcation(**sweep_keywords(args, checkpoint), **grid_keywords(grid))
     if not is_main_process():
@@ -56,16 +60,27 @@ def run(args) -> int:
         print(f"jaxpend bifurcation: {result.failures()}", file=sys.stderr)
     name = next(iter(grid.axes))
     if args.json:
-        print_json({"out": args.out, "plot": args.plot, "devices": _device_count(),
-                    "axis": name,
-                    "grid_shape": list(grid.shape), "samples": args.samples,
-                    "transient": args.transient, "precision": args.precision,
-                    "failed": result.failed, "period": result.period,
-                    "winding": result.winding})
+        print_json(
+            {
+                "out": args.out,
+                "plot": args.plot,
+                "devices": _device_count(),
+                "axis": name,
+                "grid_shape": list(grid.shape),
+                "samples": args.samples,
+                "transient": args.transient,
+                "precision": args.precision,
+                "failed": result.failed,
+                "period": result.period,
+                "winding": result.winding,
+            }
+        )
     else:
-        print(f"wrote {args.out}: theta {result.theta.shape} over {name}; "
-              f"{period_summary(result.period, result.rotating)}"
-              + (f"; figure {args.plot}" if args.plot else ""))
+        print(
+            f"wrote {args.out}: theta {result.theta.shape} over {name}; "
+            f"{period_summary(result.period, result.rotating)}"
+            + (f"; figure {args.plot}" if args.plot else "")
+        )
     return 0
 
 

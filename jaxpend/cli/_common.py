@@ -20,8 +20,16 @@ import numpy as np
 from .._grid import PAPER_VALUES, Grid
 from .._precision import PRECISIONS
 
-__all__ = ["UsageError", "parse_values", "add_parameter_flags", "grid_from_args",
-           "add_output_flags", "check_writable", "print_json", "positive_int"]
+__all__ = [
+    "UsageError",
+    "parse_values",
+    "add_parameter_flags",
+    "grid_from_args",
+    "add_output_flags",
+    "check_writable",
+    "print_json",
+    "positive_int",
+]
 
 
 class UsageError(ValueError):
@@ -44,15 +52,18 @@ def parse_values(text: str, flag: str) -> np.ndarray:
         try:
             num = int(parts[2])
         except ValueError:
-            raise UsageError(f"{flag}: NUM must be an integer >= 1, got {parts[2]!r} in {text!r}") from None
+            raise UsageError(
+                f"{flag}: NUM must be an integer >= 1, got {parts[2]!r} in {text!r}"
+            ) from None
         if num < 1:
             raise UsageError(f"{flag}: NUM must be an integer >= 1, got {num} in {text!r}")
         if num > 10**6:  # the axis itself must fit (numpy would raise a MemoryError)
             from .._sweep import check_fits_in_memory
 
             try:
-                check_fits_in_memory(8 * num, f"{flag} axis alone: {num} float64 values",
-                                     advice="use a smaller NUM")
+                check_fits_in_memory(
+                    8 * num, f"{flag} axis alone: {num} float64 values", advice="use a smaller NUM"
+                )
             except ValueError as error:
                 raise UsageError(f"{flag}: {error}") from None
         return np.linspace(start, stop, num)
@@ -64,7 +75,9 @@ def _number(item: str, flag: str, text: str, allowed: str) -> float:
     try:
         value = float(item)
     except ValueError:
-        raise UsageError(f"{flag}: {item.strip()!r} in {text!r} is not a number; allowed: {allowed}") from None
+        raise UsageError(
+            f"{flag}: {item.strip()!r} in {text!r} is not a number; allowed: {allowed}"
+        ) from None
     if not math.isfinite(value):
         raise UsageError(f"{flag}: {item.strip()!r} is not finite; allowed: finite numbers")
     return value
@@ -87,9 +100,13 @@ class _OrderedValues(argparse.Action):
 
 
 _HELP = {
-    "g": "gravitational acceleration, m/s^2", "L": "length, m", "beta": "damping, 1/s",
-    "A": "drive amplitude, rad/s^2", "omega": "drive frequency, rad/s",
-    "theta0": "initial angle, rad", "v0": "initial angular velocity, rad/s",
+    "g": "gravitational acceleration, m/s^2",
+    "L": "length, m",
+    "beta": "damping, 1/s",
+    "A": "drive amplitude, rad/s^2",
+    "omega": "drive frequency, rad/s",
+    "theta0": "initial angle, rad",
+    "v0": "initial angular velocity, rad/s",
 }
 
 
@@ -100,8 +117,13 @@ def add_parameter_flags(parser: argparse.ArgumentParser, names=tuple(PAPER_VALUE
     parser._negative_number_matcher = re.compile(r"^-(\d|\.\d)[\d.eE+\-:,]*$")
     group = parser.add_argument_group("parameters (a number, START:STOP:NUM, or a comma list)")
     for name in names:
-        group.add_argument(f"--{name}", action=_OrderedValues, default=None, metavar="V",
-                           help=f"{_HELP[name]} (default {PAPER_VALUES[name]:g})")
+        group.add_argument(
+            f"--{name}",
+            action=_OrderedValues,
+            default=None,
+            metavar="V",
+            help=f"{_HELP[name]} (default {PAPER_VALUES[name]:g})",
+        )
 
 
 def grid_from_args(args: argparse.Namespace, names=tuple(PAPER_VALUES)) -> Grid:
@@ -127,7 +149,9 @@ def positive_int(name: str, minimum: int = 1):
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}") from None
+            raise argparse.ArgumentTypeError(
+                f"expected an integer >= {minimum}, got {text!r}"
+            ) from None
         if value < minimum:
             raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {value}")
         return value
@@ -136,11 +160,19 @@ def positive_int(name: str, minimum: int = 1):
     return parse
 
 
-def add_output_flags(parser: argparse.ArgumentParser, *, out_default=None, out_help="output file") -> None:
-    parser.add_argument("--precision", choices=PRECISIONS, default="float64",
-                        help="floating-point precision (default float64)")
+def add_output_flags(
+    parser: argparse.ArgumentParser, *, out_default=None, out_help="output file"
+) -> None:
+    parser.add_argument(
+        "--precision",
+        choices=PRECISIONS,
+        default="float64",
+        help="floating-point precision (default float64)",
+    )
     parser.add_argument("--out", default=out_default, metavar="PATH", help=out_help)
-    parser.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
+    parser.add_argument(
+        "--json", action="store_true", help="print a machine-readable summary on stdout"
+    )
 
 
 def check_writable(path: str, flag: str = "--out", *, directory: bool = False) -> None:
@@ -152,7 +184,9 @@ def check_writable(path: str, flag: str = "--out", *, directory: bool = False) -
     while not os.path.exists(probe):
         probe = os.path.dirname(probe) or "."
     if not os.path.isdir(probe) or not os.access(probe, os.W_OK | os.X_OK):
-        raise UsageError(f"{flag}: cannot write to {path!r} ({probe!r} is not a writable directory)")
+        raise UsageError(
+            f"{flag}: cannot write to {path!r} ({probe!r} is not a writable directory)"
+        )
     if not directory and os.path.isdir(path):
         raise UsageError(f"{flag}: {path!r} is a directory; give a file name")
 

@@ -15,11 +15,13 @@ from ._common import (
 )
 
 METHODS = ("tangent", "two-trajectory", "paper")
+_WORKING_BYTES_PER_POINT = 4096
 
 
 def add_parser(subparsers):
     parser = subparsers.add_parser(
-        "lyapunov", help="Lyapunov exponents (tangent space, two-trajectory, or the paper's fit)",
+        "lyapunov",
+        help="Lyapunov exponents (tangent space, two-trajectory, or the paper's fit)",
         description="Lyapunov exponents of the pendulum, one value per grid point. "
         "tangent: the spectrum (lambda_1, lambda_2) from the variational equations "
         "(Benettin et al. 1980); two-trajectory: lambda_max from a renormalised pair "
@@ -28,20 +30,41 @@ def add_parser(subparsers):
         "with --out.",
     )
     add_parameter_flags(parser)
-    parser.add_argument("--periods", type=positive_int("--periods"), default=2000,
-                        help="drive periods averaged over (default 2000)")
-    parser.add_argument("--transient", type=positive_int("--transient", 0), default=200,
-                        help="drive periods discarded first (default 200)")
-    parser.add_argument("--method", choices=METHODS, default="tangent",
-                        help="estimator (default tangent)")
-    parser.add_argument("--steps-per-period", type=positive_int("--steps-per-period"),
-                        default=32, help="fixed Dopri8 steps per drive period (default 32)")
-    parser.add_argument("--d0", type=float, default=1e-9,
-                        help="two-trajectory separation, norm of (rad, rad/s) (default 1e-9)")
-    parser.add_argument("--t1", type=float, default=200.0,
-                        help="--method paper only: end of the pair's integration and of the "
-                        "fit window, s (default 200, the paper's); --periods and "
-                        "--transient do not apply to it")
+    parser.add_argument(
+        "--periods",
+        type=positive_int("--periods"),
+        default=2000,
+        help="drive periods averaged over (default 2000)",
+    )
+    parser.add_argument(
+        "--transient",
+        type=positive_int("--transient", 0),
+        default=200,
+        help="drive periods discarded first (default 200)",
+    )
+    parser.add_argument(
+        "--method", choices=METHODS, default="tangent", help="estimator (default tangent)"
+    )
+    parser.add_argument(
+        "--steps-per-period",
+        type=positive_int("--steps-per-period"),
+        default=32,
+        help="fixed Dopri8 steps per drive period (default 32)",
+    )
+    parser.add_argument(
+        "--d0",
+        type=float,
+        default=1e-9,
+        help="two-trajectory separation, norm of (rad, rad/s) (default 1e-9)",
+    )
+    parser.add_argument(
+        "--t1",
+        type=float,
+        default=200.0,
+        help="--method paper only: end of the pair's integration and of the "
+        "fit window, s (default 200, the paper's); --periods and "
+        "--transient do not apply to it",
+    )
     add_output_flags(parser, out_help="npz file for a grid (default: print a table)")
     parser.set_defaults(func=run)
 
@@ -53,25 +76,37 @@ def compute(grid, *, method, periods, transient, steps_per_period, d0, precision
     if method == "tangent":
         from .._lyapunov import tangent_lyapunov
 
-        result = tangent_lyapunov(model, y0, periods=periods, transient=transient,
-                                  steps_per_period=steps_per_period, precision=precision)
+        result = tangent_lyapunov(
+            model,
+            y0,
+            periods=periods,
+            transient=transient,
+            steps_per_period=steps_per_period,
+            precision=precision,
+        )
         spectrum = np.asarray(result.exponents).reshape(*shape, 2)
         return spectrum[..., 0], spectrum, np.asarray(result.status).reshape(shape)
     if method == "two-trajectory":
         from .._two_trajectory import two_trajectory_lyapunov
 
-        if not (np.isfinite(d0) and 0 < d0 < 1e-2):
-            raise UsageError(f"--d0 must be in (0, 1e-2), got {d0}")
-        result = two_trajectory_lyapunov(model, y0, periods=periods, transient=transient, d0=d0,
-                                         steps_per_period=steps_per_period, precision=precision)
-        return (np.asarray(result.lambda_max).reshape(shape), None,
-                np.asarray(result.status).reshape(shape))
+        result = two_trajectory_lyapunov(
+            model,
+            y0,
+            periods=periods,
+            transient=transient,
+            d0=d0,
+            steps_per_period=steps_per_period,
+            precision=precision,
+        )
+        return (
+            np.asarray(result.lambda_max).reshape(shape),
+            None,
+            np.asarray(result.status).reshape(shape),
+        )
     from .._lyapunov_paper import paper_lyapunov
 
     # The paper's method has no transient and no periods: one pair from t = 0 to t1 s,
     # a straight line through log|dtheta| on all of [0, t1].
-    if not (np.isfinite(t1) and t1 > 0):
-        raise UsageError(f"--t1 must be finite and > 0, got {t1}")
     result = paper_lyapunov(model, y0, t1=t1, precision=precision)
     lam = np.asarray(result.slope).reshape(shape)
     status = np.where(np.isfinite(lam), 0, 1).astype(np.int32)
@@ -89,20 +124,49 @@ def run(args) -> int:
         check_writable(args.out)
     if args.periods < 2:
         raise UsageError(f"--periods must be >= 2, got {args.periods}")
+    if not (np.isfinite(args.d0) and 0 < args.d0 < 1e-2):
+        raise UsageError(f"--d0 must be in (0, 1e-2), got {args.d0}")
+    # The paper's pair saturates at the attractor's size within ~300 s, after which a
+    # straight-line fit means nothing; 1e5 s also bounds its 20000-sample output grid.
+    if not (np.isfinite(args.t1) and 0 < args.t1 <= 1e5):
+        raise UsageError(f"--t1 must be in (0, 1e5] s, got {args.t1}")
+    from .._sweep import check_fits_in_memory
+
+    # Every member of a grid is integrated at once here (no chunks); the working set is
+    # a few KiB per member (state, tangents, Runge-Kutta stages), as the sweep engine counts.
+    try:
+        check_fits_in_memory(
+            grid.size * _WORKING_BYTES_PER_POINT,
+            f"{grid.size} points x {_WORKING_BYTES_PER_POINT} B each",
+            advice="use fewer points, or jaxpend lyapunov-map, which works in chunks",
+        )
+    except ValueError as error:
+        raise UsageError(str(error)) from None
     lam, spectrum, status = compute(
-        grid, method=args.method, periods=args.periods, transient=args.transient,
-        steps_per_period=args.steps_per_period, d0=args.d0, precision=args.precision,
+        grid,
+        method=args.method,
+        periods=args.periods,
+        transient=args.transient,
+        steps_per_period=args.steps_per_period,
+        d0=args.d0,
+        precision=args.precision,
         t1=args.t1,
     )
     parameters = {**grid.fixed, **{name: values for name, values in grid.axes.items()}}
     failed = int(np.sum(status != STATUS_OK))
     if failed:
-        print(f"jaxpend lyapunov: {failed} of {status.size} points failed (non-finite)",
-              file=sys.stderr)
+        from .._orbit import describe_failures
+
+        print(f"jaxpend lyapunov: {describe_failures(status, grid.axes)}", file=sys.stderr)
     if args.out is not None:
-        arrays = {"lambda_max": lam, "status": status, "method": np.asarray(args.method),
-                  "periods": np.asarray(args.periods), "transient": np.asarray(args.transient),
-                  "precision": np.asarray(args.precision)}
+        arrays = {
+            "lambda_max": lam,
+            "status": status,
+            "method": np.asarray(args.method),
+            "periods": np.asarray(args.periods),
+            "transient": np.asarray(args.transient),
+            "precision": np.asarray(args.precision),
+        }
         if spectrum is not None:
             arrays["spectrum"] = spectrum
         arrays.update({name: values for name, values in grid.axes.items()})
@@ -110,11 +174,16 @@ def run(args) -> int:
         save_npz_atomic(args.out, arrays)
     if args.json:
         paper = args.method == "paper"
-        summary = {"method": args.method, "periods": None if paper else args.periods,
-                   "transient": None if paper else args.transient,
-                   "precision": args.precision, "parameters": parameters,
-                   "lambda_max": lam.item() if lam.ndim == 0 else lam,
-                   "grid_shape": list(grid.shape), "failed": failed}
+        summary = {
+            "method": args.method,
+            "periods": None if paper else args.periods,
+            "transient": None if paper else args.transient,
+            "precision": args.precision,
+            "parameters": parameters,
+            "lambda_max": lam.item() if lam.ndim == 0 else lam,
+            "grid_shape": list(grid.shape),
+            "failed": failed,
+        }
         if spectrum is not None:
             summary["spectrum"] = spectrum
             summary["spectrum_sum"] = spectrum.sum(axis=-1)

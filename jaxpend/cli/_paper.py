@@ -16,19 +16,27 @@ _NAMES = ("g", "L", "beta", "omega", "theta0", "v0")
 
 def add_parser(subparsers):
     parser = subparsers.add_parser(
-        "paper", help="reproduce the paper's figures (PNG) and summary.json",
+        "paper",
+        help="reproduce the paper's figures (PNG) and summary.json",
         description="Reproduce every figure of the paper: the spring oscillator, the "
         "pendulum at A = 1, the phase portraits at A = 1.35, 1.45, 1.47, 1.5, the "
         "two-trajectory Lyapunov estimate, and the Poincare section at A = 1.5. Writes "
         "PNGs and summary.json (oscillator period, paper_lyapunov, periods) into --out.",
     )
     add_parameter_flags(parser, names=_NAMES)
-    parser.add_argument("--transient", type=positive_int("--transient"), default=100,
-                        help="drive periods discarded before portraits and sections "
-                        "(default 100: the period-4 orbit at A = 1.47 needs 67)")
-    parser.add_argument("--samples", type=positive_int("--samples", 128), default=5000,
-                        help="stroboscopic samples per amplitude (Poincare points, "
-                        "default 5000)")
+    parser.add_argument(
+        "--transient",
+        type=positive_int("--transient"),
+        default=100,
+        help="drive periods discarded before portraits and sections "
+        "(default 100: the period-4 orbit at A = 1.47 needs 67)",
+    )
+    parser.add_argument(
+        "--samples",
+        type=positive_int("--samples", 128),
+        default=5000,
+        help="stroboscopic samples per amplitude (Poincare points, default 5000)",
+    )
     add_output_flags(parser, out_default="figures", out_help="output directory (default figures)")
     parser.set_defaults(func=run)
 
@@ -38,18 +46,26 @@ def run(args) -> int:
     grid = grid_from_args(args, names=_NAMES)
     if grid.axes:
         name = next(iter(grid.axes))
-        raise UsageError(f"--{name}: paper takes one value per parameter, got "
-                         f"{len(grid.axes[name])} values")
+        raise UsageError(
+            f"--{name}: paper takes one value per parameter, got {len(grid.axes[name])} values"
+        )
     from .._paper import reproduce
 
     options = {name: grid.fixed[name] for name in _NAMES}
-    summary = reproduce(args.out, transient=args.transient, samples=args.samples,
-                        precision=args.precision, **options)
+    summary = reproduce(
+        args.out,
+        transient=args.transient,
+        samples=args.samples,
+        precision=args.precision,
+        **options,
+    )
     if args.json:
         print_json({"out": args.out, **summary})
     else:
         periods = ", ".join(f"A={a}: {p}" for a, p in summary["periods"].items())
         print(f"wrote {len(summary['figures'])} figures and summary.json to {args.out}")
-        print(f"oscillator period {summary['oscillator_period']:.5f} s; "
-              f"paper_lyapunov {summary['paper_lyapunov']}; periods {periods}")
+        print(
+            f"oscillator period {summary['oscillator_period']:.5f} s; "
+            f"paper_lyapunov {summary['paper_lyapunov']}; periods {periods}"
+        )
     return 0

@@ -16,7 +16,8 @@ from ._sweep_flags import (
 
 def add_parser(subparsers):
     parser = subparsers.add_parser(
-        "period-map", help="detected period and rotation over two parameters (npz, png)",
+        "period-map",
+        help="detected period and rotation over two parameters (npz, png)",
         description="The stroboscopic period (1..64, 0 = none) and the winding per cycle "
         "for every point of a two-parameter grid (e.g. --A 1:1.5:200 --omega 0.5:0.8:200). "
         "Writes the axes by name, period, rotating, winding, status (n1, n2) and the fixed "
@@ -24,8 +25,9 @@ def add_parser(subparsers):
     )
     add_parameter_flags(parser)
     add_sweep_flags(parser)
-    add_output_flags(parser, out_default="period_map.npz",
-                     out_help="npz file (default period_map.npz)")
+    add_output_flags(
+        parser, out_default="period_map.npz", out_help="npz file (default period_map.npz)"
+    )
     parser.set_defaults(func=run)
 
 
@@ -39,9 +41,11 @@ def run(args) -> int:
 
     grid = grid_from_args(args)
     if len(grid.axes) != 2:
-        raise UsageError("period-map needs exactly two range or list flags (e.g. --A 1:1.5:200 "
-                         f"--omega 0.5:0.8:200), got {len(grid.axes)}: "
-                         f"{', '.join('--' + n for n in grid.axes) or 'none'}")
+        raise UsageError(
+            "period-map needs exactly two range or list flags (e.g. --A 1:1.5:200 "
+            f"--omega 0.5:0.8:200), got {len(grid.axes)}: "
+            f"{', '.join('--' + n for n in grid.axes) or 'none'}"
+        )
     checkpoint = check_sweep_paths(args)
     result = period_map(**sweep_keywords(args, checkpoint), **grid_keywords(grid))
     if not is_main_process():
@@ -55,14 +59,24 @@ def run(args) -> int:
     if result.failed:
         print(f"jaxpend period-map: {result.failures()}", file=sys.stderr)
     if args.json:
-        print_json({"out": args.out, "plot": args.plot, "devices": _device_count(),
-                    "axes": list(grid.axes),
-                    "grid_shape": list(grid.shape), "failed": result.failed,
-                    "period": result.period, "winding": result.winding})
+        print_json(
+            {
+                "out": args.out,
+                "plot": args.plot,
+                "devices": _device_count(),
+                "axes": list(grid.axes),
+                "grid_shape": list(grid.shape),
+                "failed": result.failed,
+                "period": result.period,
+                "winding": result.winding,
+            }
+        )
     else:
-        print(f"wrote {args.out}: period {result.period.shape} over "
-              f"({', '.join(grid.axes)}); {period_summary(result.period, result.rotating)}"
-              + (f"; figure {args.plot}" if args.plot else ""))
+        print(
+            f"wrote {args.out}: period {result.period.shape} over "
+            f"({', '.join(grid.axes)}); {period_summary(result.period, result.rotating)}"
+            + (f"; figure {args.plot}" if args.plot else "")
+        )
     return 0
 
 

@@ -20,22 +20,41 @@ from ._common import (
 
 def add_parser(subparsers):
     parser = subparsers.add_parser(
-        "simulate", help="integrate trajectories and save them (npz)",
+        "simulate",
+        help="integrate trajectories and save them (npz)",
         description="Integrate the pendulum over a grid of parameters and initial states. "
         "Writes ts (n_save,), ys (*grid, n_save, 2) and the parameter values.",
     )
     add_parameter_flags(parser)
     parser.add_argument("--t0", type=float, default=0.0, help="start time, s (default 0)")
     parser.add_argument("--t1", type=float, default=200.0, help="end time, s (default 200)")
-    parser.add_argument("--n-save", type=positive_int("--n-save", 2), default=20000,
-                        help="number of saved times (default 20000)")
-    parser.add_argument("--rtol", type=float, default=None,
-                        help="adaptive steps with this relative tolerance (default: fixed steps)")
-    parser.add_argument("--atol", type=float, default=None,
-                        help="absolute tolerance for adaptive steps (default: rtol)")
-    parser.add_argument("--steps-per-period", type=positive_int("--steps-per-period"), default=32,
-                        help="fixed steps per drive period (default 32)")
-    add_output_flags(parser, out_default="trajectories.npz", out_help="npz file (default trajectories.npz)")
+    parser.add_argument(
+        "--n-save",
+        type=positive_int("--n-save", 2),
+        default=20000,
+        help="number of saved times (default 20000)",
+    )
+    parser.add_argument(
+        "--rtol",
+        type=float,
+        default=None,
+        help="adaptive steps with this relative tolerance (default: fixed steps)",
+    )
+    parser.add_argument(
+        "--atol",
+        type=float,
+        default=None,
+        help="absolute tolerance for adaptive steps (default: rtol)",
+    )
+    parser.add_argument(
+        "--steps-per-period",
+        type=positive_int("--steps-per-period"),
+        default=32,
+        help="fixed steps per drive period (default 32)",
+    )
+    add_output_flags(
+        parser, out_default="trajectories.npz", out_help="npz file (default trajectories.npz)"
+    )
     parser.set_defaults(func=run)
 
 
@@ -57,9 +76,11 @@ def run(args) -> int:
     omega = grid.axes["omega"] if "omega" in grid.axes else grid.fixed["omega"]
     steps = (args.t1 - args.t0) * float(np.max(omega)) / (2 * np.pi) * args.steps_per_period
     if args.rtol is None and args.atol is None and steps > MAX_STEPS_LIMIT:
-        raise UsageError(f"--t1 {args.t1:g} (from --t0 {args.t0:g}) takes {steps:.3g} steps of "
-                         f"{args.steps_per_period} per drive period; at most {MAX_STEPS_LIMIT} "
-                         "are allowed")
+        raise UsageError(
+            f"--t1 {args.t1:g} (from --t0 {args.t0:g}) takes {steps:.3g} steps of "
+            f"{args.steps_per_period} per drive period; at most {MAX_STEPS_LIMIT} "
+            "are allowed"
+        )
     controller = diffrax.ConstantStepSize()
     for flag in ("rtol", "atol"):  # each checked as given, before one defaults to the other
         value = getattr(args, flag)
@@ -72,18 +93,32 @@ def run(args) -> int:
     # Refuse a result that cannot fit before building the grid's arrays (the API checks
     # again, but by then the per-member parameters exist).
     itemsize = np.dtype(args.precision).itemsize
-    check_fits_in_memory(2 * grid.size * args.n_save * 2 * itemsize,
-                         f"{grid.size} members x {args.n_save} saved times x 2 x {itemsize} B, "
-                         "held twice while it is computed",
-                         advice="use fewer points or a smaller --n-save")
+    check_fits_in_memory(
+        2 * grid.size * args.n_save * 2 * itemsize,
+        f"{grid.size} members x {args.n_save} saved times x 2 x {itemsize} B, "
+        "held twice while it is computed",
+        advice="use fewer points or a smaller --n-save",
+    )
     model, y0 = grid.model_and_state()
-    sol = simulate(model, y0, args.t0, args.t1, n_save=args.n_save, stepsize_controller=controller,
-                   steps_per_period=args.steps_per_period, precision=args.precision)
+    sol = simulate(
+        model,
+        y0,
+        args.t0,
+        args.t1,
+        n_save=args.n_save,
+        stepsize_controller=controller,
+        steps_per_period=args.steps_per_period,
+        precision=args.precision,
+    )
     shape = grid.shape
     ys = np.asarray(sol.ys).reshape(*shape, args.n_save, 2)
     status = np.asarray(sol.status).reshape(shape)
-    arrays = {"ts": np.asarray(sol.ts), "ys": ys, "status": status,
-              "precision": np.asarray(args.precision)}
+    arrays = {
+        "ts": np.asarray(sol.ts),
+        "ys": ys,
+        "status": status,
+        "precision": np.asarray(args.precision),
+    }
     arrays.update({name: values for name, values in grid.axes.items()})
     arrays.update({name: np.asarray(value) for name, value in grid.fixed.items()})
     save_npz_atomic(args.out, arrays)
@@ -91,10 +126,18 @@ def run(args) -> int:
     if failed:
         print(f"jaxpend simulate: {describe_failures(status, grid.axes)}", file=sys.stderr)
     if args.json:
-        print_json({"out": args.out, "grid_shape": list(shape), "n_save": args.n_save,
-                    "precision": args.precision, "failed": failed,
-                    "axes": {k: v.tolist() for k, v in grid.axes.items()}, "fixed": grid.fixed,
-                    "final_state": ys[..., -1, :].reshape(-1, 2)[:100].tolist()})
+        print_json(
+            {
+                "out": args.out,
+                "grid_shape": list(shape),
+                "n_save": args.n_save,
+                "precision": args.precision,
+                "failed": failed,
+                "axes": {k: v.tolist() for k, v in grid.axes.items()},
+                "fixed": grid.fixed,
+                "final_state": ys[..., -1, :].reshape(-1, 2)[:100].tolist(),
+            }
+        )
     else:
         print(f"wrote {args.out}: ys {ys.shape}, {args.precision}")
     return 0

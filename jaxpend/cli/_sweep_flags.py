@@ -19,23 +19,52 @@ from ._common import UsageError, check_writable, positive_int
 __all__ = ["add_sweep_flags", "checkpoint_dir", "check_sweep_paths", "init_distributed"]
 
 
-def add_sweep_flags(parser: argparse.ArgumentParser, *, transient: int = 300,
-                    samples: int = 200) -> None:
+def add_sweep_flags(
+    parser: argparse.ArgumentParser, *, transient: int = 300, samples: int = 200
+) -> None:
     existing = set(parser._option_string_actions)
     group = parser.add_argument_group("sweep")
     flags = [
-        ("--transient", dict(type=positive_int("--transient", 0), default=transient,
-                             metavar="N",
-                             help=f"drive periods discarded first (default {transient})")),
-        ("--samples", dict(type=positive_int("--samples", 2), default=samples, metavar="N",
-                           help=f"states kept, one per drive period (default {samples})")),
-        ("--chunk-size", dict(type=positive_int("--chunk-size"), default=None, metavar="N",
-                              help="grid points per chunk (default: sized to the memory)")),
+        (
+            "--transient",
+            dict(
+                type=positive_int("--transient", 0),
+                default=transient,
+                metavar="N",
+                help=f"drive periods discarded first (default {transient})",
+            ),
+        ),
+        (
+            "--samples",
+            dict(
+                type=positive_int("--samples", 2),
+                default=samples,
+                metavar="N",
+                help=f"states kept, one per drive period (default {samples})",
+            ),
+        ),
+        (
+            "--chunk-size",
+            dict(
+                type=positive_int("--chunk-size"),
+                default=None,
+                metavar="N",
+                help="grid points per chunk (default: sized to the memory)",
+            ),
+        ),
         ("--quiet", dict(action="store_true", help="no progress output")),
-        ("--resume", dict(action="store_true",
-                          help="continue an interrupted sweep from its checkpoint")),
-        ("--checkpoint", dict(default=None, metavar="DIR",
-                              help="directory for finished chunks (default: OUT.partial)")),
+        (
+            "--resume",
+            dict(action="store_true", help="continue an interrupted sweep from its checkpoint"),
+        ),
+        (
+            "--checkpoint",
+            dict(
+                default=None,
+                metavar="DIR",
+                help="directory for finished chunks (default: OUT.partial)",
+            ),
+        ),
         ("--plot", dict(default=None, metavar="PNG", help="also draw the figure")),
     ]
     for flag, options in flags:
@@ -85,15 +114,22 @@ def init_distributed() -> None:
             raise UsageError(f"{name} must be an integer, got {text!r}") from None
 
     if not jax.distributed.is_initialized():
-        jax.distributed.initialize(num_processes=number("JAX_NUM_PROCESSES"),
-                                   process_id=number("JAX_PROCESS_ID"))
+        jax.distributed.initialize(
+            num_processes=number("JAX_NUM_PROCESSES"), process_id=number("JAX_PROCESS_ID")
+        )
 
 
 def sweep_keywords(args: argparse.Namespace, checkpoint: str) -> dict:
     """The keywords that the Python API functions share with these flags."""
-    return {"transient": args.transient, "samples": args.samples,
-            "chunk_size": args.chunk_size, "precision": args.precision,
-            "checkpoint": checkpoint, "resume": args.resume, "quiet": args.quiet}
+    return {
+        "transient": args.transient,
+        "samples": args.samples,
+        "chunk_size": args.chunk_size,
+        "precision": args.precision,
+        "checkpoint": checkpoint,
+        "resume": args.resume,
+        "quiet": args.quiet,
+    }
 
 
 def grid_keywords(grid) -> dict:

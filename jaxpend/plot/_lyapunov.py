@@ -6,8 +6,13 @@ import numpy as np
 __all__ = ["plot_map", "plot_convergence", "plot_fit_window", "paper_tangent_step", "PAPER_CASES"]
 
 # The paper's amplitudes, all at omega = 2/3 rad/s (figures 6-10).
-PAPER_CASES = ((1.0, 2.0 / 3.0), (1.35, 2.0 / 3.0), (1.45, 2.0 / 3.0), (1.47, 2.0 / 3.0),
-               (1.5, 2.0 / 3.0))
+PAPER_CASES = (
+    (1.0, 2.0 / 3.0),
+    (1.35, 2.0 / 3.0),
+    (1.45, 2.0 / 3.0),
+    (1.47, 2.0 / 3.0),
+    (1.5, 2.0 / 3.0),
+)
 
 
 def _pyplot():
@@ -42,27 +47,51 @@ def plot_map(path, A, omega, lambda_max, *, marks=PAPER_CASES, title=None):
     low = min(float(finite.min()), -1e-3) if finite.size else -1.0
     high = max(float(finite.max()), 1e-3) if finite.size else 1.0
     fig, ax = plt.subplots(figsize=(7, 5.2), dpi=120)
-    mesh = ax.pcolormesh(_edges(A), _edges(omega), lam.T, cmap="RdBu_r",
-                         norm=TwoSlopeNorm(vmin=low, vcenter=0.0, vmax=high), shading="flat")
+    mesh = ax.pcolormesh(
+        _edges(A),
+        _edges(omega),
+        lam.T,
+        cmap="RdBu_r",
+        norm=TwoSlopeNorm(vmin=low, vcenter=0.0, vmax=high),
+        shading="flat",
+    )
     bar = fig.colorbar(mesh, ax=ax)
     bar.set_label(r"largest Lyapunov exponent $\lambda_1$ (1/s)")
     for i, (a, w) in enumerate(marks):
         ax.plot([a], [w], "o", mfc="none", mec="k", ms=7, mew=1.5)
         # Alternate labels above and below: the paper's amplitudes are close together.
-        ax.annotate(f"{a:g}", (a, w), textcoords="offset points", ha="center",
-                    xytext=(0, 8 if i % 2 == 0 else -15), fontsize=8,
-                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "alpha": 0.7, "lw": 0})
+        ax.annotate(
+            f"{a:g}",
+            (a, w),
+            textcoords="offset points",
+            ha="center",
+            xytext=(0, 8 if i % 2 == 0 else -15),
+            fontsize=8,
+            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "alpha": 0.7, "lw": 0},
+        )
     ax.set_xlabel(r"drive amplitude $A$ (rad/s$^2$)")
     ax.set_ylabel(r"drive frequency $\omega$ (rad/s)")
-    ax.set_title(title or r"Lyapunov map, tangent space ($\lambda_1 > 0$: chaos); "
-                 "circles: the paper's cases")
+    ax.set_title(
+        title
+        or r"Lyapunov map, tangent space ($\lambda_1 > 0$: chaos); "
+        "circles: the paper's cases"
+    )
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
 
 
-def plot_convergence(path, history, drive_period, *, transient=0, two_trajectory=None,
-                     paper_lambda=0.06132158503950399, paper_fit=None, title=None):
+def plot_convergence(
+    path,
+    history,
+    drive_period,
+    *,
+    transient=0,
+    two_trajectory=None,
+    paper_lambda=0.06132158503950399,
+    paper_fit=None,
+    title=None,
+):
     """The running tangent-space estimate converging, beside the paper's fitted line.
 
     **Arguments:**
@@ -92,10 +121,19 @@ def plot_convergence(path, history, drive_period, *, transient=0, two_trajectory
         ax = axes[0]
         tf = np.asarray(paper_fit["t"], dtype=float)
         sep = np.asarray(paper_fit["separation"], dtype=float)
-        ax.semilogy(tf, np.where(sep > 0, sep, np.nan), lw=0.6, color="0.3",
-                    label=r"$|\Delta\theta|$, $\epsilon = 2.22\times10^{-16}$")
-        ax.semilogy(tf, np.exp(paper_fit["intercept"] + paper_fit["slope"] * tf), "r-",
-                    label=f"regression, slope {paper_fit['slope']:.4f}/s")
+        ax.semilogy(
+            tf,
+            np.where(sep > 0, sep, np.nan),
+            lw=0.6,
+            color="0.3",
+            label=r"$|\Delta\theta|$, $\epsilon = 2.22\times10^{-16}$",
+        )
+        ax.semilogy(
+            tf,
+            np.exp(paper_fit["intercept"] + paper_fit["slope"] * tf),
+            "r-",
+            label=f"regression, slope {paper_fit['slope']:.4f}/s",
+        )
         ax.set_xlabel("time t (s)")
         ax.set_ylabel(r"separation $|\theta_2 - \theta_1|$ (rad)")
         ax.set_title("paper's method: one pair, never renormalised")
@@ -104,18 +142,30 @@ def plot_convergence(path, history, drive_period, *, transient=0, two_trajectory
     ax.plot(t, history[:, 0], color="C0", label=r"tangent $\lambda_1$ (running)")
     if two_trajectory is not None:
         two = np.asarray(two_trajectory, dtype=float)
-        ax.plot(np.arange(1, two.size + 1) * float(drive_period), two,
-                color="C2", lw=0.9, label=r"renormalised pair $\lambda_{max}$ (running)")
+        ax.plot(
+            np.arange(1, two.size + 1) * float(drive_period),
+            two,
+            color="C2",
+            lw=0.9,
+            label=r"renormalised pair $\lambda_{max}$ (running)",
+        )
     final = history[-1, 0]
     ax.axhline(final, color="C0", ls=":", lw=0.8)
-    ax.annotate(f"{final:.4f}/s", (t[-1], final), textcoords="offset points", xytext=(-60, 6),
-                color="C0", fontsize=8)
+    ax.annotate(
+        f"{final:.4f}/s",
+        (t[-1], final),
+        textcoords="offset points",
+        xytext=(-60, 6),
+        color="C0",
+        fontsize=8,
+    )
     if paper_lambda is not None:
-        ax.axhline(paper_lambda, color="r", ls="--", lw=1,
-                   label=f"paper's value {paper_lambda:.4f}/s")
+        ax.axhline(
+            paper_lambda, color="r", ls="--", lw=1, label=f"paper's value {paper_lambda:.4f}/s"
+        )
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xscale("log")
-    settled = history[min(10, periods - 1):, 0]
+    settled = history[min(10, periods - 1) :, 0]
     top = max(float(np.nanmax(settled)), paper_lambda or 0.0, 0.0)
     bottom = min(float(np.nanmin(settled)), 0.0)
     margin = 0.4 * max(top - bottom, 1e-3)
@@ -129,8 +179,9 @@ def plot_convergence(path, history, drive_period, *, transient=0, two_trajectory
     plt.close(fig)
 
 
-def plot_fit_window(path, t, separation, *, windows, lambda_reference, paper_lambda,
-                    slope_grid=None):
+def plot_fit_window(
+    path, t, separation, *, windows, lambda_reference, paper_lambda, slope_grid=None
+):
     """Why a straight-line fit to log|dtheta| depends on its window.
 
     Left: log10 of the separation of the paper's pair with the fitted lines for each
@@ -146,14 +197,24 @@ def plot_fit_window(path, t, separation, *, windows, lambda_reference, paper_lam
     fig, axes = plt.subplots(1, panels, figsize=(6.3 * panels, 4.6), dpi=120, squeeze=False)
     axes = axes[0]
     ax = axes[0]
-    ax.plot(t[positive], np.log10(sep[positive]), lw=0.6, color="0.35",
-            label=r"$\log_{10}|\Delta\theta|$ (odeint, $\epsilon=2.22\times10^{-16}$)")
+    ax.plot(
+        t[positive],
+        np.log10(sep[positive]),
+        lw=0.6,
+        color="0.35",
+        label=r"$\log_{10}|\Delta\theta|$ (odeint, $\epsilon=2.22\times10^{-16}$)",
+    )
     for i, (t0, t1) in enumerate(windows):
         m = positive & (t >= t0) & (t <= t1)
         slope, intercept = np.polyfit(t[m], np.log10(sep[m]), 1)
         tt = np.array([t0, t1])
-        ax.plot(tt, intercept + slope * tt, lw=1.6, color=f"C{i + 1}",
-                label=f"fit on [{t0:g}, {t1:g}] s: {slope:.4f} dec/s = {slope * np.log(10):.3f}/s")
+        ax.plot(
+            tt,
+            intercept + slope * tt,
+            lw=1.6,
+            color=f"C{i + 1}",
+            label=f"fit on [{t0:g}, {t1:g}] s: {slope:.4f} dec/s = {slope * np.log(10):.3f}/s",
+        )
     ax.set_xlabel("time t (s)")
     ax.set_ylabel(r"$\log_{10}$ separation (rad)")
     ax.set_title("the paper's pair and straight-line fits")
@@ -161,14 +222,24 @@ def plot_fit_window(path, t, separation, *, windows, lambda_reference, paper_lam
     if slope_grid is not None:
         ax = axes[1]
         ends, slopes = (np.asarray(a, dtype=float) for a in slope_grid)
-        ax.plot(ends, slopes, color="C0",
-                label=r"fitted slope of $\ln|\Delta\theta|$ on [0, $t_1$]")
-        ax.axhline(lambda_reference, color="k", ls="-", lw=1,
-                   label=rf"converged $\lambda_1$ = {lambda_reference:.4f}/s (tangent)")
-        ax.axhline(paper_lambda, color="r", ls="--", lw=1,
-                   label=f"paper's {paper_lambda:.4f}")
-        ax.axhline(paper_lambda * np.log(10), color="r", ls=":", lw=1,
-                   label=rf"paper's $\times \ln 10$ = {paper_lambda * np.log(10):.4f}")
+        ax.plot(
+            ends, slopes, color="C0", label=r"fitted slope of $\ln|\Delta\theta|$ on [0, $t_1$]"
+        )
+        ax.axhline(
+            lambda_reference,
+            color="k",
+            ls="-",
+            lw=1,
+            label=rf"converged $\lambda_1$ = {lambda_reference:.4f}/s (tangent)",
+        )
+        ax.axhline(paper_lambda, color="r", ls="--", lw=1, label=f"paper's {paper_lambda:.4f}")
+        ax.axhline(
+            paper_lambda * np.log(10),
+            color="r",
+            ls=":",
+            lw=1,
+            label=rf"paper's $\times \ln 10$ = {paper_lambda * np.log(10):.4f}",
+        )
         ax.set_xlabel(r"end of the fit window $t_1$ (s)")
         ax.set_ylabel("fitted exponent (1/s)")
         ax.set_ylim(0, max(0.7, float(np.nanmax(slopes[ends > 20])) * 1.1))
@@ -201,22 +272,37 @@ def paper_tangent_step(results, directory, *, periods=2000, transient=200):
     lyap = results.lyapunov
     model = DampedDrivenPendulum(g=p["g"], L=p["L"], beta=p["beta"], A=lyap.A, omega=p["omega"])
     y0 = (p["theta0"], p["v0"])
-    spectrum = tangent_lyapunov(model, y0, periods=periods, transient=transient, history=True,
-                                precision=results.precision)
-    pair = two_trajectory_lyapunov(model, y0, periods=periods, transient=transient,
-                                   history=True, precision=results.precision)
+    spectrum = tangent_lyapunov(
+        model, y0, periods=periods, transient=transient, history=True, precision=results.precision
+    )
+    pair = two_trajectory_lyapunov(
+        model, y0, periods=periods, transient=transient, history=True, precision=results.precision
+    )
     name = "lyapunov_convergence.png"
-    plot_convergence(os.path.join(directory, name), np.asarray(spectrum.history),
-                     2 * np.pi / p["omega"], transient=transient,
-                     two_trajectory=np.asarray(pair.history),
-                     paper_fit={"t": lyap.ts, "separation": lyap.separation,
-                                "slope": lyap.slope, "intercept": lyap.intercept})
+    plot_convergence(
+        os.path.join(directory, name),
+        np.asarray(spectrum.history),
+        2 * np.pi / p["omega"],
+        transient=transient,
+        two_trajectory=np.asarray(pair.history),
+        paper_fit={
+            "t": lyap.ts,
+            "separation": lyap.separation,
+            "slope": lyap.slope,
+            "intercept": lyap.intercept,
+        },
+    )
     exponents = np.asarray(spectrum.exponents, dtype=float)
-    items = {"tangent_lyapunov": float(exponents[0]),
-             "tangent_spectrum": exponents.tolist(),
-             "tangent_spectrum_sum": float(exponents.sum()),
-             "two_trajectory_lyapunov": float(pair.lambda_max),
-             "tangent_lyapunov_detail": {"A": float(lyap.A), "periods": periods,
-                                         "transient": transient,
-                                         "method": "tangent space, Benettin et al. 1980"}}
+    items = {
+        "tangent_lyapunov": float(exponents[0]),
+        "tangent_spectrum": exponents.tolist(),
+        "tangent_spectrum_sum": float(exponents.sum()),
+        "two_trajectory_lyapunov": float(pair.lambda_max),
+        "tangent_lyapunov_detail": {
+            "A": float(lyap.A),
+            "periods": periods,
+            "transient": transient,
+            "method": "tangent space, Benettin et al. 1980",
+        },
+    }
     return items, [name]

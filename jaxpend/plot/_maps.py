@@ -22,12 +22,14 @@ def _categorical(ax, x, y, codes, names, colours, *, title):
 
     cmap = ListedColormap(colours)
     norm = BoundaryNorm(np.arange(len(colours) + 1) - 0.5, len(colours))
-    ax.pcolormesh(_edges(x), _edges(y), codes.T, cmap=cmap, norm=norm, shading="flat",
-                  rasterized=True)
+    ax.pcolormesh(
+        _edges(x), _edges(y), codes.T, cmap=cmap, norm=norm, shading="flat", rasterized=True
+    )
     present = np.unique(codes)
     handles = [Patch(color=colours[k], label=names[k]) for k in present]
-    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0),
-              borderaxespad=0.0)
+    ax.legend(
+        handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0
+    )
     ax.set_title(title, fontsize=9)
 
 
@@ -45,21 +47,36 @@ def plot_period_map(result, path: str) -> None:
     for k, p in enumerate(classes):
         codes[period == p] = k
     names = ["none"] + [f"P{p}" for p in classes[1:]] + ["other P"]
-    colours = ["#202020", "#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860",
-               "#da8bc3", "#ccb974"]
+    colours = [
+        "#202020",
+        "#4c72b0",
+        "#dd8452",
+        "#55a868",
+        "#c44e52",
+        "#8172b3",
+        "#937860",
+        "#da8bc3",
+        "#ccb974",
+    ]
     winding = np.asarray(result.winding)
     motion = np.where(period == 0, 0, np.where(winding == 0, 1, np.where(winding > 0, 2, 3)))
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), dpi=120)
     _categorical(axes[0], x, y, codes, names, colours, title="detected period")
-    _categorical(axes[1], x, y, motion,
-                 ["none (no period)", "oscillating", "rotating, winding > 0",
-                  "rotating, winding < 0"], ["#202020", "#8da0cb", "#fc8d62", "#66c2a5"],
-                 title="rotation")
+    _categorical(
+        axes[1],
+        x,
+        y,
+        motion,
+        ["none (no period)", "oscillating", "rotating, winding > 0", "rotating, winding < 0"],
+        ["#202020", "#8da0cb", "#fc8d62", "#66c2a5"],
+        title="rotation",
+    )
     for ax in axes:
         ax.set_xlabel(AXIS_LABELS.get(x_name, x_name))
         ax.set_ylabel(AXIS_LABELS.get(y_name, y_name))
-    fig.suptitle(f"period map: {result.samples} samples after {result.transient} drive periods",
-                 fontsize=10)
+    fig.suptitle(
+        f"period map: {result.samples} samples after {result.transient} drive periods", fontsize=10
+    )
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -78,20 +95,30 @@ def plot_basins(result, path: str, *, max_labels: int = 9) -> None:
     k = len(result.attractor_period)
     shown = min(k, max_labels)
     codes = np.where(labels > shown, shown + 1, labels)
-    palette = ["#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860", "#da8bc3",
-               "#ccb974", "#64b5cd"]
+    palette = [
+        "#4c72b0",
+        "#dd8452",
+        "#55a868",
+        "#c44e52",
+        "#8172b3",
+        "#937860",
+        "#da8bc3",
+        "#ccb974",
+        "#64b5cd",
+    ]
     colours = ["#202020"] + palette[:shown] + ["#bbbbbb"]
     legend = ["no periodic attractor"]
     for i in range(shown):
         w = int(result.attractor_winding[i])
-        legend.append(f"P{int(result.attractor_period[i])}, "
-                      + ("oscillating" if w == 0 else f"winding {w:+d}")
-                      + f" ({100 * result.attractor_count[i] / labels.size:.0f}%)")
+        legend.append(
+            f"P{int(result.attractor_period[i])}, "
+            + ("oscillating" if w == 0 else f"winding {w:+d}")
+            + f" ({100 * result.attractor_count[i] / labels.size:.0f}%)"
+        )
     legend.append("other attractors")
     fig, ax = plt.subplots(figsize=(7.8, 5.2), dpi=120)
     fixed = ", ".join(f"{n}={v:g}" for n, v in orbits.fixed.items())
-    _categorical(ax, theta0, v0, codes, legend, colours,
-                 title=f"basins of attraction ({fixed})")
+    _categorical(ax, theta0, v0, codes, legend, colours, title=f"basins of attraction ({fixed})")
     ax.set_xlabel(AXIS_LABELS["theta0"])
     ax.set_ylabel(AXIS_LABELS["v0"])
     fig.tight_layout()

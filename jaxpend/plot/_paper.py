@@ -58,8 +58,9 @@ def oscillator_position(results, directory):
     ax.plot(osc.ts, osc.x, lw=1.2)
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("position x (m)")
-    ax.set_title(f"Spring oscillator, k = {_label(osc.k)} N/m, m = {_label(osc.m)} kg "
-                 f"(paper fig. 2)")
+    ax.set_title(
+        f"Spring oscillator, k = {_label(osc.k)} N/m, m = {_label(osc.m)} kg (paper fig. 2)"
+    )
     ax.grid(alpha=0.3)
     return _save(fig, directory, "oscillator_position.png")
 
@@ -72,8 +73,10 @@ def oscillator_phase(results, directory):
     ax.plot(osc.x, osc.v, lw=1.2)
     ax.set_xlabel("position x (m)")
     ax.set_ylabel("velocity v (m/s)")
-    ax.set_title(f"Oscillator phase portrait (paper fig. 3)\n"
-                 f"measured period T = {osc.period:.4f} s (2 pi / 3 = {2 * np.pi / 3:.4f} s)")
+    ax.set_title(
+        f"Oscillator phase portrait (paper fig. 3)\n"
+        f"measured period T = {osc.period:.4f} s (2 pi / 3 = {2 * np.pi / 3:.4f} s)"
+    )
     ax.grid(alpha=0.3)
     return _save(fig, directory, "oscillator_phase.png")
 
@@ -84,8 +87,13 @@ def pendulum_angle(results, directory):
     first = results.first
     fig, ax = plt.subplots(figsize=(7, 4), dpi=_DPI, layout="constrained")
     ax.plot(first.ts, first.theta, lw=1.0)
-    ax.axvline(results.first_settled, color="0.4", ls="--", lw=1,
-               label=f"t = {results.first_settled:g} s: transient over")
+    ax.axvline(
+        results.first_settled,
+        color="0.4",
+        ls="--",
+        lw=1,
+        label=f"t = {results.first_settled:g} s: transient over",
+    )
     ax.set_xlabel("time t (s)")
     ax.set_ylabel(r"angle $\theta$ (rad)")
     ax.set_title(f"Damped driven pendulum, A = {_label(first.A)} rad/s$^2$ (paper fig. 5)")
@@ -103,8 +111,10 @@ def pendulum_phase(results, directory):
     fig, ax = plt.subplots(figsize=(6, 5), dpi=_DPI, layout="constrained")
     ax.plot(theta, v, lw=1.2)
     _angle_axis(ax)
-    ax.set_title(f"Phase portrait, A = {_label(first.A)} rad/s$^2$, "
-                 f"t > {results.first_settled:g} s (paper fig. 6)")
+    ax.set_title(
+        f"Phase portrait, A = {_label(first.A)} rad/s$^2$, "
+        f"t > {results.first_settled:g} s (paper fig. 6)"
+    )
     return _save(fig, directory, "pendulum_phase_A1.png")
 
 
@@ -114,8 +124,9 @@ def _wrap(theta):
 
 def _angle_axis(ax):
     ax.set_xlim(-np.pi, np.pi)
-    ax.set_xticks(np.pi * np.array([-1, -0.5, 0, 0.5, 1]),
-                  [r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"])
+    ax.set_xticks(
+        np.pi * np.array([-1, -0.5, 0, 0.5, 1]), [r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"]
+    )
     ax.set_xlabel(r"angle $\theta$ (rad, wrapped to $[-\pi, \pi)$)")
     ax.set_ylabel(r"angular velocity $\dot\theta$ (rad/s)")
     ax.grid(alpha=0.3)
@@ -128,13 +139,27 @@ def _portrait(ax, results, index, *, small=False):
     portraits = results.portraits
     A = float(portraits.A[index])
     theta, v = break_at_wraps(_wrap(portraits.theta[index]), portraits.v[index])
-    ax.plot(theta, v, lw=0.6 if A >= 1.5 else 1.0, color="C0",
-            label=f"t in [{portraits.ts[0]:.0f}, {portraits.ts[-1]:.0f}] s")
+    ax.plot(
+        theta,
+        v,
+        lw=0.6 if A >= 1.5 else 1.0,
+        color="C0",
+        label=f"t in [{portraits.ts[0]:.0f}, {portraits.ts[-1]:.0f}] s",
+    )
     # Stroboscopic points inside the plotted window: p distinct points for period p.
     section = results.section
     in_window = section.ts <= portraits.ts[-1]
-    ax.plot(section.theta[index, in_window], section.v[index, in_window], "o", ms=4 if small
-            else 5, mfc="C3", mec="k", mew=0.5, label="once per drive period", zorder=3)
+    ax.plot(
+        section.theta[index, in_window],
+        section.v[index, in_window],
+        "o",
+        ms=4 if small else 5,
+        mfc="C3",
+        mec="k",
+        mew=0.5,
+        label="once per drive period",
+        zorder=3,
+    )
     _angle_axis(ax)
     period = int(results.periods[index])
     kind = f"period {period}" if period else "no period <= 64: chaotic"
@@ -162,14 +187,15 @@ def transition_to_chaos(results, directory):
     """Figs. 7-10 side by side: period 1, 2, 4, then the strange attractor."""
     plt = _pyplot()
     indices = [i for i, a in enumerate(results.portraits.A) if round(float(a), 2) in _PAPER_FIG]
-    fig, axes = plt.subplots(2, 2, figsize=(10, 8), dpi=_DPI, layout="constrained",
-                             sharex=True)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 8), dpi=_DPI, layout="constrained", sharex=True)
     for ax, index in zip(axes.flat, indices):
         _portrait(ax, results, index, small=True)
     for ax in axes[0]:  # the x axis is shared: label it once, under the bottom row
         ax.set_xlabel("")
-    fig.suptitle(r"Period doubling to chaos, $\omega$ = 2/3 rad/s "
-                 f"(after a {results.transient_time:.0f} s transient)")
+    fig.suptitle(
+        r"Period doubling to chaos, $\omega$ = 2/3 rad/s "
+        f"(after a {results.transient_time:.0f} s transient)"
+    )
     return _save(fig, directory, "transition_to_chaos.png")
 
 
@@ -179,16 +205,24 @@ def lyapunov_separation(results, directory):
     lyap = results.lyapunov
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=_DPI, layout="constrained")
     positive = lyap.separation > 0
-    ax.semilogy(lyap.ts[positive], lyap.separation[positive], lw=0.8,
-                label=r"$|\theta_2 - \theta_1|$")
+    ax.semilogy(
+        lyap.ts[positive], lyap.separation[positive], lw=0.8, label=r"$|\theta_2 - \theta_1|$"
+    )
     window = (lyap.ts >= lyap.fit_window[0]) & (lyap.ts <= lyap.fit_window[1])
     line = np.exp(lyap.intercept + lyap.slope * lyap.ts[window])
-    ax.semilogy(lyap.ts[window], line, color="C3", lw=1.8,
-                label=rf"fit: $\lambda$ = {lyap.slope:.4f} 1/s (paper: 0.0613)")
+    ax.semilogy(
+        lyap.ts[window],
+        line,
+        color="C3",
+        lw=1.8,
+        label=rf"fit: $\lambda$ = {lyap.slope:.4f} 1/s (paper: 0.0613)",
+    )
     ax.set_xlabel("time t (s)")
     ax.set_ylabel(r"separation $|\Delta\theta|$ (rad)")
-    ax.set_title(rf"Two trajectories $\epsilon$ = {lyap.eps:.3e} rad apart, "
-                 f"A = {_label(lyap.A)} rad/s$^2$ (paper fig. 11)")
+    ax.set_title(
+        rf"Two trajectories $\epsilon$ = {lyap.eps:.3e} rad apart, "
+        f"A = {_label(lyap.A)} rad/s$^2$ (paper fig. 11)"
+    )
     ax.legend(loc="upper left")
     ax.grid(alpha=0.3, which="both")
     return _save(fig, directory, "lyapunov_separation.png")
@@ -200,12 +234,13 @@ def poincare_section(results, directory):
     section = results.section
     index = int(np.argmax(section.A))
     fig, ax = plt.subplots(figsize=(7, 5.5), dpi=_DPI, layout="constrained")
-    ax.plot(section.theta[index], section.v[index], ".", ms=1.5, color="k", alpha=0.6,
-            mew=0)
+    ax.plot(section.theta[index], section.v[index], ".", ms=1.5, color="k", alpha=0.6, mew=0)
     _angle_axis(ax)
-    ax.set_title(f"Poincare (stroboscopic) section, A = {_label(float(section.A[index]))} "
-                 f"rad/s$^2$: the strange attractor\n{section.theta.shape[-1]} points at "
-                 f"t = kT, T = 2 pi / omega, after a {results.transient_time:.0f} s transient")
+    ax.set_title(
+        f"Poincare (stroboscopic) section, A = {_label(float(section.A[index]))} "
+        f"rad/s$^2$: the strange attractor\n{section.theta.shape[-1]} points at "
+        f"t = kT, T = 2 pi / omega, after a {results.transient_time:.0f} s transient"
+    )
     return _save(fig, directory, f"poincare_A{_label(float(section.A[index]))}.png")
 
 
