@@ -1,14 +1,14 @@
 """`jaxpend basins`: basins of attraction over initial states (theta0, v0)."""
 
-import sys
-
 from ._common import UsageError, add_output_flags, add_parameter_flags, grid_from_args, print_json
 from ._sweep_flags import (
     add_sweep_flags,
     check_sweep_paths,
+    finish_sweep,
     grid_keywords,
     init_distributed,
     is_main_process,
+    local_device_count,
     sweep_keywords,
 )
 
@@ -34,8 +34,6 @@ def run(args) -> int:
     import jaxpend  # noqa: F401  (x64 switch)
 
     from .._basins import basins
-    from .._io import save_npz_atomic
-    from .._sweep import discard_checkpoint
 
     grid = grid_from_args(args)
     if set(grid.axes) != {"theta0", "v0"}:
@@ -47,20 +45,20 @@ def run(args) -> int:
     result = basins(**sweep_keywords(args, checkpoint), **grid_keywords(grid))
     if not is_main_process():
         return 0
-    save_npz_atomic(args.out, result.arrays())
-    discard_checkpoint(checkpoint)
-    if args.plot:
+
+    def plot(path):
         from ..plot._maps import plot_basins
 
-        plot_basins(result, args.plot)
-    if result.orbits.failed:
-        print(f"jaxpend basins: {result.orbits.failures()}", file=sys.stderr)
+        plot_basins(result, path)
+
+    failures = result.orbits.failures() if result.orbits.failed else ""
+    finish_sweep(args, "basins", result.arrays(), checkpoint, plot=plot, failures=failures)
     if args.json:
         print_json(
             {
                 "out": args.out,
                 "plot": args.plot,
-                "devices": _device_count(),
+                "devices": local_device_count(),
                 "grid_shape": list(grid.shape),
                 "failed": result.orbits.failed,
                 "attractors": result.describe(),
@@ -77,9 +75,3 @@ def run(args) -> int:
         for line in result.describe():
             print("  " + line)
     return 0
-
-
-def _device_count() -> int:
-    import jax
-
-    return jax.local_device_count()

@@ -1,14 +1,14 @@
 """`jaxpend bifurcation`: the orbit diagram over one swept parameter."""
 
-import sys
-
 from ._common import UsageError, add_output_flags, add_parameter_flags, grid_from_args, print_json
 from ._sweep_flags import (
     add_sweep_flags,
     check_sweep_paths,
+    finish_sweep,
     grid_keywords,
     init_distributed,
     is_main_process,
+    local_device_count,
     period_summary,
     sweep_keywords,
 )
@@ -36,8 +36,6 @@ def run(args) -> int:
     import jaxpend  # noqa: F401  (x64 switch)
 
     from .._bifurcation import bifurcation
-    from .._io import save_npz_atomic
-    from .._sweep import discard_checkpoint
 
     grid = grid_from_args(args)
     if len(grid.axes) != 1:
@@ -50,21 +48,21 @@ def run(args) -> int:
     result = bifurcation(**sweep_keywords(args, checkpoint), **grid_keywords(grid))
     if not is_main_process():
         return 0
-    save_npz_atomic(args.out, result.arrays())
-    discard_checkpoint(checkpoint)
-    if args.plot:
+
+    def plot(path):
         from ..plot._orbit_diagram import plot_orbit_diagram
 
-        plot_orbit_diagram(result, args.plot)
-    if result.failed:
-        print(f"jaxpend bifurcation: {result.failures()}", file=sys.stderr)
+        plot_orbit_diagram(result, path)
+
+    failures = result.failures() if result.failed else ""
+    finish_sweep(args, "bifurcation", result.arrays(), checkpoint, plot=plot, failures=failures)
     name = next(iter(grid.axes))
     if args.json:
         print_json(
             {
                 "out": args.out,
                 "plot": args.plot,
-                "devices": _device_count(),
+                "devices": local_device_count(),
                 "axis": name,
                 "grid_shape": list(grid.shape),
                 "samples": args.samples,
@@ -82,9 +80,3 @@ def run(args) -> int:
             + (f"; figure {args.plot}" if args.plot else "")
         )
     return 0
-
-
-def _device_count() -> int:
-    import jax
-
-    return jax.local_device_count()

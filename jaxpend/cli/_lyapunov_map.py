@@ -1,6 +1,5 @@
 """`jaxpend lyapunov-map`: lambda_1, lambda_2 and the period over an (A, omega) grid."""
 
-import sys
 import time
 
 import numpy as np
@@ -13,7 +12,13 @@ from ._common import (
     positive_int,
     print_json,
 )
-from ._sweep_flags import add_sweep_flags, check_sweep_paths, init_distributed, is_main_process
+from ._sweep_flags import (
+    add_sweep_flags,
+    check_sweep_paths,
+    finish_sweep,
+    init_distributed,
+    is_main_process,
+)
 
 
 def add_parser(subparsers):
@@ -63,11 +68,10 @@ def run(args) -> int:
     init_distributed()
     import jaxpend  # noqa: F401  (x64 switch)
 
-    from .._io import save_npz_atomic
     from .._lyapunov import LyapunovMapKernel
     from .._orbit import describe_failures
     from .._status import STATUS_NONFINITE, STATUS_OK
-    from .._sweep import discard_checkpoint, run_sweep
+    from .._sweep import run_sweep
 
     grid = grid_from_args(args)
     if args.plot is not None:
@@ -127,20 +131,19 @@ def run(args) -> int:
             "axes": np.asarray(names),
         }
     )
-    save_npz_atomic(args.out, arrays)
-    discard_checkpoint(checkpoint)
-    if args.plot is not None:
-        from ..plot._lyapunov import plot_map
-
-        plot_map(args.plot, grid.axes["A"], grid.axes["omega"], results["lambda_max"])
     lam = results["lambda_max"]
     chaotic = int(np.sum(lam > 0))
     failures = describe_failures(
         np.where(np.isfinite(lam), STATUS_OK, STATUS_NONFINITE),
         {name: grid.axes[name] for name in names},
     )
-    if failures:
-        print(f"jaxpend lyapunov-map: {failures}", file=sys.stderr)
+
+    def plot(path):
+        from ..plot._lyapunov import plot_map
+
+        plot_map(path, grid.axes["A"], grid.axes["omega"], lam)
+
+    finish_sweep(args, "lyapunov-map", arrays, checkpoint, plot=plot, failures=failures)
     summary = {
         "out": args.out,
         "plot": args.plot,

@@ -1,14 +1,14 @@
 """`jaxpend period-map`: the detected period and rotation over two swept parameters."""
 
-import sys
-
 from ._common import UsageError, add_output_flags, add_parameter_flags, grid_from_args, print_json
 from ._sweep_flags import (
     add_sweep_flags,
     check_sweep_paths,
+    finish_sweep,
     grid_keywords,
     init_distributed,
     is_main_process,
+    local_device_count,
     period_summary,
     sweep_keywords,
 )
@@ -35,9 +35,7 @@ def run(args) -> int:
     init_distributed()
     import jaxpend  # noqa: F401  (x64 switch)
 
-    from .._io import save_npz_atomic
     from .._period_map import period_map
-    from .._sweep import discard_checkpoint
 
     grid = grid_from_args(args)
     if len(grid.axes) != 2:
@@ -50,20 +48,20 @@ def run(args) -> int:
     result = period_map(**sweep_keywords(args, checkpoint), **grid_keywords(grid))
     if not is_main_process():
         return 0
-    save_npz_atomic(args.out, result.arrays())
-    discard_checkpoint(checkpoint)
-    if args.plot:
+
+    def plot(path):
         from ..plot._maps import plot_period_map
 
-        plot_period_map(result, args.plot)
-    if result.failed:
-        print(f"jaxpend period-map: {result.failures()}", file=sys.stderr)
+        plot_period_map(result, path)
+
+    failures = result.failures() if result.failed else ""
+    finish_sweep(args, "period-map", result.arrays(), checkpoint, plot=plot, failures=failures)
     if args.json:
         print_json(
             {
                 "out": args.out,
                 "plot": args.plot,
-                "devices": _device_count(),
+                "devices": local_device_count(),
                 "axes": list(grid.axes),
                 "grid_shape": list(grid.shape),
                 "failed": result.failed,
@@ -78,9 +76,3 @@ def run(args) -> int:
             + (f"; figure {args.plot}" if args.plot else "")
         )
     return 0
-
-
-def _device_count() -> int:
-    import jax
-
-    return jax.local_device_count()

@@ -16,7 +16,14 @@ import os
 
 from ._common import UsageError, check_writable, positive_int
 
-__all__ = ["add_sweep_flags", "checkpoint_dir", "check_sweep_paths", "init_distributed"]
+__all__ = [
+    "add_sweep_flags",
+    "checkpoint_dir",
+    "check_sweep_paths",
+    "init_distributed",
+    "finish_sweep",
+    "local_device_count",
+]
 
 
 def add_sweep_flags(
@@ -153,3 +160,29 @@ def period_summary(period, rotating=None) -> str:
     if rotating is not None:
         text += f"; rotating: {int(np.sum(rotating))}"
     return text
+
+
+def finish_sweep(
+    args, command: str, arrays: dict, checkpoint, *, plot=None, failures: str = ""
+) -> None:
+    """What every sweep command does with its result, in this order: write the npz
+    atomically, only then drop the checkpoint (so a crash in between loses nothing),
+    draw the figure with `plot(path)` when `--plot` was given, and name failed members
+    on stderr."""
+    import sys
+
+    from .._io import save_npz_atomic
+    from .._sweep import discard_checkpoint
+
+    save_npz_atomic(args.out, arrays)
+    discard_checkpoint(checkpoint)
+    if args.plot and plot is not None:
+        plot(args.plot)
+    if failures:
+        print(f"jaxpend {command}: {failures}", file=sys.stderr)
+
+
+def local_device_count() -> int:
+    import jax
+
+    return jax.local_device_count()
