@@ -19,7 +19,6 @@ def test_samples_are_the_states_at_whole_drive_periods():
     # output at the save times) of the same method: they agree to its error, ~1e-9.
     np.testing.assert_allclose(section.theta, jaxpend.wrap_angle(sol.ys[..., 0]), atol=1e-8)
     np.testing.assert_allclose(section.v, sol.ys[..., 1], atol=1e-8)
-    unwrapped_turns = np.round(np.diff(np.asarray(sol.ys[..., 0]), axis=-1) / (2 * np.pi))
     wrapped_jumps = np.diff(np.asarray(section.theta), axis=-1)
     # turns counts the whole turns that the wrap removed between consecutive samples.
     np.testing.assert_allclose(
@@ -27,7 +26,6 @@ def test_samples_are_the_states_at_whole_drive_periods():
         np.diff(np.asarray(sol.ys[..., 0]), axis=-1),
         atol=1e-8,
     )
-    assert unwrapped_turns.shape == section.turns.shape
 
 
 def test_wrap_angle_range():

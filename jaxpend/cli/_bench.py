@@ -9,7 +9,7 @@ trajectory-steps per second. The full benchmarks are in `benchmarks/` (`make ben
 
 import time
 
-from ._common import add_output_flags, positive_int, print_json
+from ._common import add_output_flags, add_steps_per_period_flag, positive_int, print_json
 
 _T1 = 200.0
 _WINDOW = (1.30, 1.40)
@@ -31,19 +31,14 @@ def add_parser(subparsers):
         default=6,
         help="odeint trajectories actually run, then scaled to N (default 6)",
     )
-    parser.add_argument(
-        "--steps-per-period",
-        type=positive_int("--steps-per-period"),
-        default=32,
-        help="fixed Dopri8 steps per drive period (default 32)",
-    )
+    add_steps_per_period_flag(parser)
     parser.add_argument(
         "--repeats",
         type=positive_int("--repeats"),
         default=3,
         help="timed repeats after the first call; the median is shown (default 3)",
     )
-    add_output_flags(parser, out_help="unused")
+    add_output_flags(parser, out=False)
     parser.set_defaults(func=run)
 
 

@@ -24,6 +24,7 @@ __all__ = [
     "UsageError",
     "parse_values",
     "add_parameter_flags",
+    "add_steps_per_period_flag",
     "grid_from_args",
     "add_output_flags",
     "check_writable",
@@ -161,17 +162,32 @@ def positive_int(name: str, minimum: int = 1):
 
 
 def add_output_flags(
-    parser: argparse.ArgumentParser, *, out_default=None, out_help="output file"
+    parser: argparse.ArgumentParser, *, out_default=None, out_help="output file", out=True
 ) -> None:
+    """`--precision`, `--json` and (unless `out=False`, for commands that write no file)
+    `--out`."""
     parser.add_argument(
         "--precision",
         choices=PRECISIONS,
         default="float64",
         help="floating-point precision (default float64)",
     )
-    parser.add_argument("--out", default=out_default, metavar="PATH", help=out_help)
+    if out:
+        parser.add_argument("--out", default=out_default, metavar="PATH", help=out_help)
     parser.add_argument(
         "--json", action="store_true", help="print a machine-readable summary on stdout"
+    )
+
+
+def add_steps_per_period_flag(parser: argparse.ArgumentParser) -> None:
+    """`--steps-per-period`, defaulting to the library's own default."""
+    from .._stepping import DEFAULT_STEPS_PER_PERIOD
+
+    parser.add_argument(
+        "--steps-per-period",
+        type=positive_int("--steps-per-period"),
+        default=DEFAULT_STEPS_PER_PERIOD,
+        help=f"fixed steps per drive period (default {DEFAULT_STEPS_PER_PERIOD})",
     )
 
 

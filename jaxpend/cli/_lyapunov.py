@@ -8,6 +8,7 @@ from ._common import (
     UsageError,
     add_output_flags,
     add_parameter_flags,
+    add_steps_per_period_flag,
     check_writable,
     grid_from_args,
     positive_int,
@@ -32,7 +33,7 @@ def add_parser(subparsers):
     add_parameter_flags(parser)
     parser.add_argument(
         "--periods",
-        type=positive_int("--periods"),
+        type=positive_int("--periods", 2),
         default=2000,
         help="drive periods averaged over (default 2000)",
     )
@@ -45,12 +46,7 @@ def add_parser(subparsers):
     parser.add_argument(
         "--method", choices=METHODS, default="tangent", help="estimator (default tangent)"
     )
-    parser.add_argument(
-        "--steps-per-period",
-        type=positive_int("--steps-per-period"),
-        default=32,
-        help="fixed Dopri8 steps per drive period (default 32)",
-    )
+    add_steps_per_period_flag(parser)
     parser.add_argument(
         "--d0",
         type=float,
@@ -122,8 +118,6 @@ def run(args) -> int:
     grid = grid_from_args(args)
     if args.out is not None:
         check_writable(args.out)
-    if args.periods < 2:
-        raise UsageError(f"--periods must be >= 2, got {args.periods}")
     if not (np.isfinite(args.d0) and 0 < args.d0 < 1e-2):
         raise UsageError(f"--d0 must be in (0, 1e-2), got {args.d0}")
     # The paper's pair saturates at the attractor's size within ~300 s, after which a

@@ -8,6 +8,7 @@ from ._common import (
     UsageError,
     add_output_flags,
     add_parameter_flags,
+    add_steps_per_period_flag,
     grid_from_args,
     positive_int,
     print_json,
@@ -43,12 +44,7 @@ def add_parser(subparsers):
         default=200,
         help="drive periods discarded first (default 200)",
     )
-    parser.add_argument(
-        "--steps-per-period",
-        type=positive_int("--steps-per-period"),
-        default=32,
-        help="fixed Dopri8 steps per drive period (default 32)",
-    )
+    add_steps_per_period_flag(parser)
     parser.add_argument(
         "--plot",
         default=None,

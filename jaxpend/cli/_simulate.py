@@ -11,6 +11,7 @@ from ._common import (
     UsageError,
     add_output_flags,
     add_parameter_flags,
+    add_steps_per_period_flag,
     check_writable,
     grid_from_args,
     positive_int,
@@ -46,12 +47,7 @@ def add_parser(subparsers):
         default=None,
         help="absolute tolerance for adaptive steps (default: rtol)",
     )
-    parser.add_argument(
-        "--steps-per-period",
-        type=positive_int("--steps-per-period"),
-        default=32,
-        help="fixed steps per drive period (default 32)",
-    )
+    add_steps_per_period_flag(parser)
     add_output_flags(
         parser, out_default="trajectories.npz", out_help="npz file (default trajectories.npz)"
     )
