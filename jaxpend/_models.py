@@ -62,7 +62,8 @@ class SpringOscillator(eqx.Module):
     @property
     def period(self) -> Float[Array, "..."]:
         """The analytic period 2 pi / sqrt(k/m), in seconds."""
-        return 2 * jnp.pi / jnp.sqrt(self.k / self.m)
+        # A power, not jnp.sqrt, so that the host (numpy parameters) computes it too.
+        return 2 * jnp.pi * (self.m / self.k) ** 0.5
 
 
 class DampedDrivenPendulum(eqx.Module):

@@ -3,9 +3,10 @@
 How the batch stays fast and independent (see `docs/design.md` for the measurements):
 
 - Default, constant steps: `dt0 = T / steps_per_period` with T the drive period. When
-  every member shares T (omega is a scalar) the whole batch is one `diffeqsolve` over
-  the batched state: one step size for all, which is a constant of the method and not
-  chosen from any member's state, so no member can influence another.
+  every member shares T (omega is a scalar) the whole batch is stepped as one state by
+  the plain loop of `_fixed_steps.py` (diffrax's solver and dense output, without
+  `diffeqsolve`'s tracing cost): one step size for all, which is a constant of the
+  method and not chosen from any member's state, so no member can influence another.
 - An adaptive `stepsize_controller`, or a batched omega: a shared adaptive step would
   couple the members (a chaotic member moved by 21 rad at t = 200 between two batch
   compositions), so `diffeqsolve` is vmapped over the flattened batch and every member
@@ -21,6 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float, Int
 
+from ._fixed_steps import constant_step_plan, solve_constant_steps
 from ._models import batch_shape, cast_model
 from ._precision import resolve_dtype
 from ._status import STATUS_MAX_STEPS, STATUS_NONFINITE, STATUS_OK
@@ -154,10 +156,13 @@ def simulate(
     ):
         raise ValueError(f"max_steps must be an integer >= 1 or None, got {max_steps!r}")
     save_ts = _save_times(t0, t1, ts, n_save)
-    model = cast_model(model, dtype)
-    y0, shape = batched_initial_state(model, y0, dtype)
+    # Everything up to the call of `_integrate` runs on the host with numpy: each eager
+    # jnp operation would be a small XLA program of its own, 10-15 ms apiece to trace
+    # and load even from the compilation cache (about 0.3 s per simulate call).
+    y0, y0_shape = _checked_initial_state(y0, dtype)
+    shape = jnp.broadcast_shapes(batch_shape(model), y0_shape)
     members, itemsize = math.prod(shape), np.dtype(dtype).itemsize
-    # The saved states are held twice at the peak (diffrax's buffer and its transpose).
+    # The saved states are held twice at the peak (the loop's buffer and its transpose).
     check_fits_in_memory(
         2 * members * save_ts.size * 2 * itemsize,
         f"{members} members x {save_ts.size} saved times x 2 x {itemsize} B, "
@@ -170,78 +175,155 @@ def simulate(
         dt0 = period / steps_per_period
     elif not (math.isfinite(dt0) and dt0 > 0):
         raise ValueError(f"dt0 must be finite and > 0, got {dt0!r}")
-    dt0 = jnp.asarray(dt0, dtype)
+    dt0 = np.asarray(dt0, dtype)
+    needed = int(math.ceil((t1 - t0) / float(dt0.min()))) + 2
     if max_steps is None:
-        # Rounded up to a power of two: max_steps is static, so this keeps nearby spans on
-        # one compiled program; with SaveAt(ts) it bounds the loop but allocates nothing.
-        needed = int(math.ceil((t1 - t0) / float(dt0.min()))) + 2
         if not adaptive and needed > MAX_STEPS_LIMIT:
             raise ValueError(
                 f"t1 - t0 = {t1 - t0:g} s takes {needed:.3g} steps of dt0 = "
                 f"{float(dt0.min()):g} s; at most {MAX_STEPS_LIMIT} are allowed: "
                 "shorten [t0, t1] or take larger steps"
             )
+        # Rounded up to a power of two: max_steps is static, so this keeps nearby spans on
+        # one compiled program; with SaveAt(ts) it bounds the loop but allocates nothing.
         max_steps = 100_000 if adaptive else 1 << (needed - 1).bit_length()
     elif max_steps > MAX_STEPS_LIMIT:
         raise ValueError(f"max_steps must be <= {MAX_STEPS_LIMIT}, got {max_steps!r}")
 
     shared_step = not adaptive and dt0.ndim == 0
-    run = _solve_batched if shared_step else _solve_each
-    ys, num_steps, result = run(
+    n_steps, step_of_save = (
+        constant_step_plan(t0, t1, float(dt0), save_ts) if shared_step else (0, None)
+    )
+    # The plain loop of _fixed_steps.py serves explicit Runge-Kutta solvers; others
+    # (implicit, multistep) keep diffeqsolve, which knows their root finders' failures.
+    if shared_step and n_steps <= max_steps and isinstance(solver, diffrax.AbstractERK):
+        method, max_steps = "constant", None
+    else:
+        method = "shared" if shared_step else "each"
+    ys, num_steps, status = _integrate(
         model,
         y0,
-        jnp.asarray(t0, dtype),
-        jnp.asarray(t1, dtype),
+        np.asarray(t0, dtype),
+        np.asarray(t1, dtype),
         dt0,
-        jnp.asarray(save_ts, dtype),
+        np.asarray(save_ts, dtype),
+        step_of_save,
+        np.asarray(n_steps, np.int32),
         solver,
         stepsize_controller,
         max_steps,
         shape,
+        np.dtype(dtype),
+        method,
     )
-    # (n_save, 2, *batch) -> (*batch, n_save, 2)
-    ys = jnp.moveaxis(ys, (0, 1), (-2, -1))
-    status = _status(ys, result)
-    ys = jnp.where((status == STATUS_OK)[..., None, None], ys, jnp.nan)
     return Simulation(
         ts=jnp.asarray(save_ts, dtype),
         ys=ys,
-        stats={"num_steps": jnp.broadcast_to(num_steps, shape)},
+        stats={"num_steps": num_steps},
         status=status,
         precision=precision,
     )
 
 
-def _natural_period(model):
-    if hasattr(model, "drive_period"):
-        period = model.drive_period
+def _checked_initial_state(y0, dtype):
+    """`y0` checked on the host like `initial_state`, and its batch shape.
+
+    Python scalars become numpy arrays, so that `jit` traces them rather than compiling
+    one program per value; JAX arrays pass through untouched (they may be sharded).
+
+    **Raises:** `ValueError` for a malformed or non-finite initial state.
+    """
+
+    def dynamic(x):
+        return x if isinstance(x, jax.Array) else np.asarray(x, dtype)
+
+    if isinstance(y0, tuple | list):
+        if len(y0) != 2:
+            raise ValueError(f"y0 must be a pair (position, velocity), got {len(y0)} items")
+        y0 = tuple(dynamic(c) for c in y0)
+        parts = [np.asarray(c) for c in y0]
+        shape = np.broadcast_shapes(*(p.shape for p in parts))
     else:
-        period = model.period
+        y0 = dynamic(y0)
+        parts = [np.asarray(y0)]
+        if parts[0].ndim == 0 or parts[0].shape[0] != 2:
+            raise ValueError(
+                f"y0 must have shape (2, *batch) or be a pair, got shape {parts[0].shape}"
+            )
+        shape = parts[0].shape[1:]
+    for part in parts:
+        if not np.all(np.isfinite(part)):
+            bad = part[~np.isfinite(part)].reshape(-1)[0]
+            raise ValueError(f"y0 must be finite, got {bad!r} among its {part.size} values")
+    return y0, shape
+
+
+def _natural_period(model) -> np.ndarray:
+    """The drive period (or an oscillator's own period) of each member, on the host."""
+    host = jax.device_get(model)
+    period = np.asarray(host.drive_period if hasattr(host, "drive_period") else host.period)
     # One step size serves the batch only when every member has the same period.
-    if period.ndim and bool(jnp.all(period == period.reshape(-1)[0])):
+    if period.ndim and np.all(period == period.reshape(-1)[0]):
         period = period.reshape(-1)[0]
     return period
 
 
 @eqx.filter_jit
-def _solve_batched(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, shape):
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(model),
-        solver,
-        t0,
-        t1,
-        dt0,
-        y0,
-        saveat=diffrax.SaveAt(ts=save_ts),
-        stepsize_controller=controller,
-        max_steps=max_steps,
-        throw=False,
-    )
-    failed = sol.result != diffrax.RESULTS.successful
-    return sol.ys, sol.stats["num_steps"], jnp.broadcast_to(failed, shape)
+def _integrate(
+    model,
+    y0,
+    t0,
+    t1,
+    dt0,
+    save_ts,
+    step_of_save,
+    n_steps,
+    solver,
+    controller,
+    max_steps,
+    shape,
+    dtype,
+    method,
+):
+    """One compiled program from the user's model and y0 to the final states and status.
+
+    `method`: "constant" (the plain loop, one shared constant step), "shared" (one
+    diffeqsolve over the batched state) or "each" (diffeqsolve vmapped over members).
+    """
+    model = cast_model(model, dtype)
+    y0, _ = batched_initial_state(model, y0, dtype)
+    term = diffrax.ODETerm(model)
+    if method == "constant":
+        ys, failed = solve_constant_steps(
+            term, solver, t0, t1, dt0, y0, save_ts, step_of_save, n_steps
+        )
+        num_steps = n_steps
+    elif method == "shared":
+        sol = diffrax.diffeqsolve(
+            term,
+            solver,
+            t0,
+            t1,
+            dt0,
+            y0,
+            saveat=diffrax.SaveAt(ts=save_ts),
+            stepsize_controller=controller,
+            max_steps=max_steps,
+            throw=False,
+        )
+        ys, num_steps = sol.ys, sol.stats["num_steps"]
+        failed = sol.result != diffrax.RESULTS.successful
+    else:
+        ys, num_steps, failed = _solve_each(
+            model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, shape
+        )
+    # (n_save, 2, *batch) -> (*batch, n_save, 2)
+    ys = jnp.moveaxis(ys, (0, 1), (-2, -1))
+    status = _status(ys, jnp.broadcast_to(failed, shape))
+    ys = jnp.where((status == STATUS_OK)[..., None, None], ys, jnp.nan)
+    return ys, jnp.broadcast_to(num_steps, shape), status
 
 
-@eqx.filter_jit
 def _solve_each(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, shape):
     """vmap over the flattened batch: every member its own (adaptive) step sizes."""
     size = math.prod(shape)

@@ -28,8 +28,12 @@ def five():
 def test_agrees_with_dop853_over_fifty_seconds(five):
     for i, amplitude in enumerate(AMPLITUDES):
         reference = dop853(pendulum_rhs(A=amplitude), (0.5, 0.0), TS)
-        # Default method error ~1e-10 per 50 s; chaos (A = 1.5) amplifies it at most ~e^5.
-        np.testing.assert_allclose(five.ys[i], reference, atol=1e-8)
+        # Measured: at step ends 0.6-4.6e-9 for the regular members and 1.8e-8 at
+        # A = 1.5, whose chaos amplifies the method's error; the saves between steps
+        # come from Dopri8's 7th-order dense output, which adds up to ~2e-8
+        # (max 3.2e-8 over these 201 times). A save taken from the wrong step, or a
+        # step at the wrong time, is off by 1e-3 or more.
+        np.testing.assert_allclose(five.ys[i], reference, rtol=0, atol=5e-8)
 
 
 def test_batch_equals_loop_of_single_solves(five):

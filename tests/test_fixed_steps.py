@@ -1,0 +1,79 @@
+"""The plain constant-step loop of `_fixed_steps.py` against `diffeqsolve`.
+
+Where t1 - t0 is a whole number of steps, diffrax's `ConstantStepSize` takes the same
+steps as the loop, and both evaluate the same `solver.step` and dense interpolation, so
+they agree to rounding: a few ulps per step, hence 1e-13 in float64 after 40 steps of a
+regular member (1e-5 in float32).
+"""
+
+import diffrax
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxpend
+from jaxpend._fixed_steps import constant_step_plan, solve_constant_steps
+from jaxpend._models import cast_model
+from jaxpend._stepping import DEFAULT_SOLVER
+
+TOL = {"float64": 1e-13, "float32": 1e-5}
+DT = 3 * np.pi / 32  # the paper's drive period in 32 steps
+
+
+def test_plan_counts_steps_and_assigns_each_save_to_its_step():
+    n_steps, step_of_save = constant_step_plan(0.0, 1.0, 0.3, np.array([0.0, 0.3, 0.31, 0.95, 1.0]))
+    # Steps end at 0.3, 0.6, 0.9 and 1.0 (a short last step); a save on a step's end
+    # belongs to that step, t0 to the first.
+    assert n_steps == 4
+    np.testing.assert_array_equal(step_of_save, [0, 0, 1, 3, 3])
+
+
+def test_plan_merges_a_last_step_shorter_than_a_millionth_of_dt():
+    assert constant_step_plan(0.0, 3 * 0.3 + 1e-9, 0.3, np.array([0.9]))[0] == 3
+    assert constant_step_plan(0.0, 3 * 0.3 + 1e-4, 0.3, np.array([0.9]))[0] == 4
+
+
+@pytest.mark.parametrize("precision", ["float64", "float32"])
+@pytest.mark.parametrize(
+    "solver", [DEFAULT_SOLVER, diffrax.Tsit5(), diffrax.Heun()], ids=["dopri8", "tsit5", "heun"]
+)
+def test_loop_matches_diffeqsolve_with_constant_steps(solver, precision):
+    dtype = jnp.float64 if precision == "float64" else jnp.float32
+    model = cast_model(jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.35])), dtype)
+    y0 = jnp.stack([jnp.full((2,), 0.5, dtype), jnp.zeros((2,), dtype)])
+    t1 = 40 * DT
+    # Saves on step ends, between steps, two inside one step, and at both ends.
+    save_ts = np.array([0.0, 0.5 * DT, DT, 7.25 * DT, 7.75 * DT, 20 * DT, 33.9 * DT, t1])
+    term = diffrax.ODETerm(model)
+    reference = diffrax.diffeqsolve(
+        term,
+        solver,
+        jnp.asarray(0.0, dtype),
+        jnp.asarray(t1, dtype),
+        jnp.asarray(DT, dtype),
+        y0,
+        saveat=diffrax.SaveAt(ts=jnp.asarray(save_ts, dtype)),
+        max_steps=64,
+    )
+    n_steps, step_of_save = constant_step_plan(0.0, t1, DT, save_ts)
+    assert n_steps == 40 == int(reference.stats["num_steps"])
+    ys, failed = eqx.filter_jit(solve_constant_steps)(
+        term, solver, 0.0, t1, DT, y0, jnp.asarray(save_ts, dtype), step_of_save, n_steps
+    )
+    assert ys.dtype == dtype and not bool(failed)
+    np.testing.assert_allclose(ys, reference.ys, rtol=0, atol=TOL[precision])
+
+
+def test_simulate_steps_land_on_whole_drive_periods():
+    """Steps are T / steps_per_period from t0, so a save at a whole drive period is a step
+    end (no interpolation), even when t1 is not: it matches the stroboscope's sample,
+    which is integrated in drive periods, to rounding."""
+    model = jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.35]))
+    period = 3 * np.pi
+    sol = jaxpend.simulate(model, ts=period * np.arange(1, 5), t1=4 * period + 1.0)
+    section = jaxpend.stroboscope(model, transient=1, samples=4)
+    np.testing.assert_allclose(
+        jaxpend.wrap_angle(sol.ys[..., 0]), section.theta, rtol=0, atol=1e-12
+    )
+    np.testing.assert_allclose(sol.ys[..., 1], section.v, rtol=0, atol=1e-12)
