@@ -116,27 +116,40 @@ def _explicit_tableau(solver):
 
 def _advance_unrolled(term, tableau, steps_per_period, y, tau0, args):
     """`steps_per_period` explicit RK steps of size 1/steps_per_period, stages unrolled."""
-    a_lower, b_sol, c = tableau
+    # Every step is h, the last one included. Each period restarts at local time 0, so
+    # the phase cannot drift, and where steps_per_period * h misses 1 by an ulp the last
+    # step is an ulp short, which is far below the method's error. A Python-constant h
+    # also runs 2x faster on XLA's CPU backend than a traced one chosen per step
+    # (stroboscope of 20000 members over 21 periods: 0.69 s against 0.29 s; we did not
+    # pin down which XLA pass makes the difference).
     h = 1.0 / steps_per_period
+
+    def step(j, y):
+        return explicit_rk_step(term, tableau, tau0 + j * h, h, y, args)
+
+    return jax.lax.fori_loop(0, steps_per_period, step, y)
+
+
+def explicit_rk_step(term, tableau, t, h, y, args):
+    """One explicit RK step of size h from (t, y), its stages written out.
+
+    `tableau` is `_explicit_tableau(solver)`. Only the stages the solution uses are
+    evaluated (no error estimate, no first-same-as-last stage); the sums are those of
+    `_UnrolledDopri8.step`, so the new state is the same to the last bit.
+    """
+    a_lower, b_sol, c = tableau
     # The last stage whose value the solution uses; later ones (error estimate, FSAL)
     # are not evaluated.
     last = max(i for i, b in enumerate(b_sol) if b != 0.0)
 
-    def step(j, y):
-        t = tau0 + j * h
-        # The last step ends on the integer exactly: no drift of the stroboscopic phase.
-        h_j = jnp.where(j + 1 == steps_per_period, tau0 + 1.0 - t, h)
+    def k_of(vf):  # k = h f, the stage's increment
+        return jax.tree_util.tree_map(lambda leaf: jnp.asarray(h, leaf.dtype) * leaf, vf)
 
-        def k_of(vf):  # k = h f, the stage's increment
-            return jax.tree_util.tree_map(lambda leaf: h_j.astype(leaf.dtype) * leaf, vf)
-
-        ks = [k_of(term.vf(t, y, args))]
-        for i in range(1, last + 1):
-            y_i = _combine(y, a_lower[i - 1], ks)
-            ks.append(k_of(term.vf(t + c[i] * h_j, y_i, args)))
-        return _combine(y, b_sol, ks)
-
-    return jax.lax.fori_loop(0, steps_per_period, step, y)
+    ks = [k_of(term.vf(t, y, args))]
+    for i in range(1, last + 1):
+        y_i = _combine(y, a_lower[i - 1], ks)
+        ks.append(k_of(term.vf(t + c[i] * h, y_i, args)))
+    return _combine(y, b_sol, ks)
 
 
 def _axpy_sum(y, weighted):
