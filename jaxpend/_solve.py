@@ -292,27 +292,15 @@ def _integrate(
     """
     model = cast_model(model, dtype)
     y0, _ = batched_initial_state(model, y0, dtype)
-    term = diffrax.ODETerm(model)
     if method == "constant":
         ys, failed = solve_constant_steps(
-            term, solver, t0, t1, dt0, y0, save_ts, step_of_save, n_steps
+            diffrax.ODETerm(model), solver, t0, t1, dt0, y0, save_ts, step_of_save, n_steps
         )
         num_steps = n_steps
     elif method == "shared":
-        sol = diffrax.diffeqsolve(
-            term,
-            solver,
-            t0,
-            t1,
-            dt0,
-            y0,
-            saveat=diffrax.SaveAt(ts=save_ts),
-            stepsize_controller=controller,
-            max_steps=max_steps,
-            throw=False,
+        ys, num_steps, failed = _diffeqsolve(
+            model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps
         )
-        ys, num_steps = sol.ys, sol.stats["num_steps"]
-        failed = sol.result != diffrax.RESULTS.successful
     else:
         ys, num_steps, failed = _solve_each(
             model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, shape
@@ -324,6 +312,23 @@ def _integrate(
     return ys, jnp.broadcast_to(num_steps, shape), status
 
 
+def _diffeqsolve(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps):
+    """diffrax's own loop, without raising: (ys, num_steps, failed)."""
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(model),
+        solver,
+        t0,
+        t1,
+        dt0,
+        y0,
+        saveat=diffrax.SaveAt(ts=save_ts),
+        stepsize_controller=controller,
+        max_steps=max_steps,
+        throw=False,
+    )
+    return sol.ys, sol.stats["num_steps"], sol.result != diffrax.RESULTS.successful
+
+
 def _solve_each(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, shape):
     """vmap over the flattened batch: every member its own (adaptive) step sizes."""
     size = math.prod(shape)
@@ -332,19 +337,9 @@ def _solve_each(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, 
     flat_dt0 = jnp.broadcast_to(dt0, shape).reshape(size)
 
     def one(member, y0_member, dt0_member):
-        sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(member),
-            solver,
-            t0,
-            t1,
-            dt0_member,
-            y0_member,
-            saveat=diffrax.SaveAt(ts=save_ts),
-            stepsize_controller=controller,
-            max_steps=max_steps,
-            throw=False,
+        return _diffeqsolve(
+            member, y0_member, t0, t1, dt0_member, save_ts, solver, controller, max_steps
         )
-        return sol.ys, sol.stats["num_steps"], sol.result != diffrax.RESULTS.successful
 
     ys, steps, failed = jax.vmap(one, in_axes=(0, 1, 0), out_axes=(2, 0, 0))(
         flat_model, flat_y0, flat_dt0
