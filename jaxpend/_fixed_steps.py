@@ -30,24 +30,43 @@ def constant_step_plan(t0: float, t1: float, dt: float, save_ts: np.ndarray):
     does the same within 100 ulp), so that no interval is too short for its dense
     output.
 
-    **Returns:** `(n_steps, step_of_save)`, an int and an int array like `save_ts`.
+    When every save time is t0 or a step's end (t1, whole drive periods), the states
+    are saved as the steps reach them and no dense output is needed: `on_grid` is then
+    True, and a save at t0 belongs to step -1 (before the first). A save counts as a
+    step's end within 8 ulps of it, a time error of 2e-13 s at t = 200 whose effect on
+    the state is far below the method's error.
+
+    **Returns:** `(n_steps, step_of_save, on_grid)`: an int, an int array like
+    `save_ts`, and a bool.
     """
     n_steps = max(1, int(np.ceil((t1 - t0) / dt - 1e-6)))
     ends = t0 + dt * np.arange(1, n_steps + 1, dtype=float)
     ends[-1] = t1
-    step_of_save = np.minimum(np.searchsorted(ends, save_ts, side="left"), n_steps - 1)
-    return n_steps, step_of_save.astype(np.int32)
+    within = 8 * np.spacing(np.abs(save_ts))
+    step_of_save = np.minimum(np.searchsorted(ends, save_ts - within, side="left"), n_steps - 1)
+    at_end = np.abs(save_ts - ends[step_of_save]) <= within
+    at_start = (save_ts == t0) & ~at_end
+    on_grid = bool(np.all(at_end | at_start))
+    if on_grid:
+        step_of_save = np.where(at_start, -1, step_of_save)
+    return n_steps, step_of_save.astype(np.int32), on_grid
 
 
-def solve_constant_steps(term, solver, t0, t1, dt, y0, save_ts, step_of_save, n_steps, args=None):
+def solve_constant_steps(
+    term, solver, t0, t1, dt, y0, save_ts, step_of_save, n_steps, args=None, on_grid=False
+):
     """Integrate `n_steps` constant steps from t0 to t1, saving at `save_ts`.
 
     Must be called under `jit`; `y0` is an array (the batch's state), and every scalar
     argument may be traced, so spans with the same number of saves share one program.
+    `step_of_save` and `on_grid` come from `constant_step_plan`; `on_grid` is static.
 
     **Returns:** `(ys, failed)`: states of shape (n_save, *y0.shape), and whether the
     solver reported a failure on any step (only implicit solvers can).
     """
+    tableau = _explicit_tableau(solver)
+    if on_grid and tableau is not None:
+        return _solve_on_grid(term, tableau, t0, t1, dt, y0, step_of_save, n_steps, args)
     dtype = y0.dtype
     t0, t1, dt = (jnp.asarray(x, dtype) for x in (t0, t1, dt))
     n_save = save_ts.shape[0]
@@ -55,7 +74,6 @@ def solve_constant_steps(term, solver, t0, t1, dt, y0, save_ts, step_of_save, n_
     # a copy of 14 states per Dopri8 step) nor the first-same-as-last stage: for an
     # explicit tableau such steps take the cheaper unrolled step, the same arithmetic
     # to the last bit (measured 1.3x faster for 20000 members saved only at t1).
-    tableau = _explicit_tableau(solver)
 
     def step(j, carry):
         y, state, fsal_valid, out, next_save, failed = carry
@@ -99,3 +117,38 @@ def solve_constant_steps(term, solver, t0, t1, dt, y0, save_ts, step_of_save, n_
     carry = (*carry, jnp.zeros((), jnp.int32), jnp.zeros((), bool))
     _, _, _, out, _, failed = jax.lax.fori_loop(0, n_steps, step, carry)
     return out, failed
+
+
+def _solve_on_grid(term, tableau, t0, t1, dt, y0, step_of_save, n_steps, args):
+    """Every save on a step's end: unrolled steps only, each state saved as reached.
+
+    One step function is traced instead of two plus a dense output, which halves the
+    program that every process start traces and lowers (benchmarks/README.md).
+    """
+    dtype = y0.dtype
+    t0, t1, dt = (jnp.asarray(x, dtype) for x in (t0, t1, dt))
+    n_save = step_of_save.shape[0]
+
+    def save_states_of_step(j, y, out, next_save):
+        def saves_left(saving):
+            i, _ = saving
+            return (i < n_save) & (step_of_save[jnp.minimum(i, n_save - 1)] == j)
+
+        def save(saving):
+            i, out = saving
+            return i + 1, out.at[i].set(y)
+
+        return jax.lax.while_loop(saves_left, save, (next_save, out))
+
+    def step(j, carry):
+        y, out, next_save = carry
+        t_start = t0 + j.astype(dtype) * dt
+        t_end = jnp.where(j + 1 == n_steps, t1, t0 + (j + 1).astype(dtype) * dt)
+        y = explicit_rk_step(term, tableau, t_start, t_end - t_start, y, args)
+        next_save, out = save_states_of_step(j, y, out, next_save)
+        return y, out, next_save
+
+    out = jnp.zeros((n_save, *y0.shape), dtype)
+    next_save, out = save_states_of_step(-1, y0, out, jnp.zeros((), jnp.int32))
+    _, out, _ = jax.lax.fori_loop(0, n_steps, step, (y0, out, next_save))
+    return out, jnp.zeros((), bool)

@@ -111,11 +111,18 @@ def _fast_sin_jvp(primals, tangents):
     return value, slope * dx
 
 
+# Jitted so that JAX traces it once per shape: a model's vector field is traced a dozen
+# times per Runge-Kutta step, and the ~40 operations of `fast_sin` took 3.6 ms to trace
+# each time against 0.2 ms for a cached call (an unrolled Dopri8 step: 138 ms of tracing
+# against 20 ms). XLA inlines the call, so the compiled program is the same.
+_traced_once_fast_sin = jax.jit(fast_sin)
+
+
 def sin(x: Float[Array, "..."]) -> Float[Array, "..."]:
     """The sine used by jaxpend's models: `fast_sin` for float64 on CPU, else `jnp.sin`.
 
     The choice is made at trace time from the array's dtype and JAX's default backend.
     """
     if x.dtype == jnp.float64 and jax.default_backend() == "cpu":
-        return fast_sin(x)
+        return _traced_once_fast_sin(x)
     return jnp.sin(x)

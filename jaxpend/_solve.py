@@ -191,13 +191,13 @@ def simulate(
         raise ValueError(f"max_steps must be <= {MAX_STEPS_LIMIT}, got {max_steps!r}")
 
     shared_step = not adaptive and dt0.ndim == 0
-    n_steps, step_of_save = (
-        constant_step_plan(t0, t1, float(dt0), save_ts) if shared_step else (0, None)
+    n_steps, step_of_save, on_grid = (
+        constant_step_plan(t0, t1, float(dt0), save_ts) if shared_step else (0, None, False)
     )
     # The plain loop of _fixed_steps.py serves explicit Runge-Kutta solvers; others
     # (implicit, multistep) keep diffeqsolve, which knows their root finders' failures.
     if shared_step and n_steps <= max_steps and isinstance(solver, diffrax.AbstractERK):
-        method, max_steps = "constant", None
+        method, max_steps = ("on_grid" if on_grid else "constant"), None
     else:
         method = "shared" if shared_step else "each"
     ys, num_steps, status = _integrate(
@@ -287,14 +287,24 @@ def _integrate(
 ):
     """One compiled program from the user's model and y0 to the final states and status.
 
-    `method`: "constant" (the plain loop, one shared constant step), "shared" (one
-    diffeqsolve over the batched state) or "each" (diffeqsolve vmapped over members).
+    `method`: "constant" (the plain loop, one shared constant step), "on_grid" (the
+    same, every save on a step's end), "shared" (one diffeqsolve over the batched
+    state) or "each" (diffeqsolve vmapped over members).
     """
     model = cast_model(model, dtype)
     y0, _ = batched_initial_state(model, y0, dtype)
-    if method == "constant":
+    if method in ("constant", "on_grid"):
         ys, failed = solve_constant_steps(
-            diffrax.ODETerm(model), solver, t0, t1, dt0, y0, save_ts, step_of_save, n_steps
+            diffrax.ODETerm(model),
+            solver,
+            t0,
+            t1,
+            dt0,
+            y0,
+            save_ts,
+            step_of_save,
+            n_steps,
+            on_grid=method == "on_grid",
         )
         num_steps = n_steps
     elif method == "shared":

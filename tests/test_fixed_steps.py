@@ -22,11 +22,23 @@ DT = 3 * np.pi / 32  # the paper's drive period in 32 steps
 
 
 def test_plan_counts_steps_and_assigns_each_save_to_its_step():
-    n_steps, step_of_save = constant_step_plan(0.0, 1.0, 0.3, np.array([0.0, 0.3, 0.31, 0.95, 1.0]))
+    n_steps, step_of_save, on_grid = constant_step_plan(
+        0.0, 1.0, 0.3, np.array([0.0, 0.3, 0.31, 0.95, 1.0])
+    )
     # Steps end at 0.3, 0.6, 0.9 and 1.0 (a short last step); a save on a step's end
-    # belongs to that step, t0 to the first.
-    assert n_steps == 4
+    # belongs to that step, t0 to the first. 0.31 and 0.95 need the dense output.
+    assert n_steps == 4 and not on_grid
     np.testing.assert_array_equal(step_of_save, [0, 0, 1, 3, 3])
+
+
+def test_plan_on_grid_when_every_save_is_t0_or_a_step_end():
+    n_steps, step_of_save, on_grid = constant_step_plan(
+        0.0, 1.0, 0.3, np.array([0.0, 0.3, 0.6 + 1e-16, 1.0])
+    )
+    # On the grid, t0 is saved before the first step (step -1); 8 ulps count as the end.
+    assert n_steps == 4 and on_grid
+    np.testing.assert_array_equal(step_of_save, [-1, 0, 1, 3])
+    assert not constant_step_plan(0.0, 1.0, 0.3, np.array([0.6 + 1e-12]))[2]
 
 
 def test_plan_merges_a_last_step_shorter_than_a_millionth_of_dt():
@@ -56,8 +68,8 @@ def test_loop_matches_diffeqsolve_with_constant_steps(solver, precision):
         saveat=diffrax.SaveAt(ts=jnp.asarray(save_ts, dtype)),
         max_steps=64,
     )
-    n_steps, step_of_save = constant_step_plan(0.0, t1, DT, save_ts)
-    assert n_steps == 40 == int(reference.stats["num_steps"])
+    n_steps, step_of_save, on_grid = constant_step_plan(0.0, t1, DT, save_ts)
+    assert n_steps == 40 == int(reference.stats["num_steps"]) and not on_grid
     ys, failed = eqx.filter_jit(solve_constant_steps)(
         term, solver, 0.0, t1, DT, y0, jnp.asarray(save_ts, dtype), step_of_save, n_steps
     )
@@ -77,3 +89,25 @@ def test_simulate_steps_land_on_whole_drive_periods():
         jaxpend.wrap_angle(sol.ys[..., 0]), section.theta, rtol=0, atol=1e-12
     )
     np.testing.assert_allclose(sol.ys[..., 1], section.v, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("precision", ["float64", "float32"])
+def test_saves_on_step_ends_equal_the_dense_output_there(precision):
+    """The on-grid loop saves each state as its step reaches it; the dense loop
+    interpolates at the same times. Dopri8's interpolant meets the step's end state to
+    rounding, so both agree to 1e-13 (float32: 1e-5)."""
+    dtype = jnp.float64 if precision == "float64" else jnp.float32
+    model = cast_model(jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.35])), dtype)
+    y0 = jnp.stack([jnp.full((2,), 0.5, dtype), jnp.zeros((2,), dtype)])
+    t1 = 40.5 * DT  # a short last step
+    save_ts = np.array([0.0, DT, 7 * DT, 32 * DT, 32 * DT, t1])  # with a repeat
+    n_steps, step_of_save, on_grid = constant_step_plan(0.0, t1, DT, save_ts)
+    assert on_grid and n_steps == 41
+    dense_plan = np.minimum(np.maximum(step_of_save, 0), n_steps - 1)
+    solve = eqx.filter_jit(solve_constant_steps)
+    args = (diffrax.ODETerm(model), DEFAULT_SOLVER, 0.0, t1, DT, y0, jnp.asarray(save_ts, dtype))
+    on_grid_ys, _ = solve(*args, step_of_save, n_steps, on_grid=True)
+    dense_ys, _ = solve(*args, dense_plan, n_steps, on_grid=False)
+    assert on_grid_ys.dtype == dtype
+    np.testing.assert_array_equal(on_grid_ys[0], y0)
+    np.testing.assert_allclose(on_grid_ys, dense_ys, rtol=0, atol=TOL[precision])
