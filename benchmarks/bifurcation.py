@@ -2,8 +2,9 @@
 
 Question: how long does the orbit diagram take (300 transient + 200 sampled drive
 periods for each of 2000 amplitudes in [1.0, 1.5]) with `jaxpend.bifurcation`, as a
-whole process (import, compile, sweep, period detection), against the odeint loop a
-user writes: for each amplitude, `odeint(f, y0, [0, 300 T, 301 T, ..., 499 T])`?
+whole process (import, compile, sweep, period detection), with the compilation cache
+cold (a first run) and warm (a second run: the CLI keeps the cache), against the odeint
+loop a user writes: for each amplitude, `odeint(f, y0, [0, 300 T, 301 T, ..., 499 T])`?
 odeint is timed on a measured subset of amplitudes spread over the range and scaled
 to 2000 (its cost per amplitude varies with the dynamics; the subset spans it).
 
@@ -15,6 +16,7 @@ import argparse
 import json
 import os
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -25,6 +27,7 @@ import _common as C  # noqa: E402
 SCRIPT = os.path.abspath(__file__)
 T = 2 * np.pi / C.PAPER["omega"]
 CHECK_A = (1.31, 1.35, 1.39)
+WARM_PROCESSES = 3
 
 
 def reference_last_sample(A, transient, samples):
@@ -41,8 +44,12 @@ def reference_last_sample(A, transient, samples):
     )
 
 
-def worker(n, transient, samples, spp, repeats):
+def worker(n, transient, samples, spp, repeats, cache=None):
     start = time.perf_counter()
+    if cache:  # as the CLI does (jaxpend._compile_cache)
+        from jaxpend._compile_cache import enable_compile_cache
+
+        enable_compile_cache(cache)
     import jax
 
     import jaxpend
@@ -108,35 +115,34 @@ def benchmark(quick=False, write=True):
                 "XLA_FLAGS": f"--xla_force_host_platform_device_count={devices}",
                 "JAX_PLATFORMS": "cpu",
             }
-            wall, r = C.run_worker(
-                SCRIPT,
-                [
-                    "--worker",
-                    "--n",
-                    str(n),
-                    "--transient",
-                    str(transient),
-                    "--samples",
-                    str(samples),
-                    "--spp",
-                    str(spp),
-                    "--repeats",
-                    "1",
-                ],
-                env=env,
-            )
+            cache = tempfile.mkdtemp(prefix="jaxpend-bench-cache-")
+            args = ["--worker", "--n", str(n), "--transient", str(transient)]
+            args += ["--samples", str(samples), "--spp", str(spp), "--cache", cache]
+            # Cold: the first process compiles and fills the cache; it also runs the
+            # sweep a second time, compiled, for the "sweep" column.
+            wall, r = C.run_worker(SCRIPT, [*args, "--repeats", "1"], env=env)
             err = _wrapped_error(np.array(r["final"]), ref)
-            # The whole process ran the sweep twice (first + 1 timed); one end-to-end
-            # run is the process minus the repeat.
-            end_to_end = wall - r["median_s"]
+            cold = wall - r["median_s"]  # one end-to-end run: the process minus the repeat
+            # Warm: what a second run of the same command costs (the CLI keeps the
+            # cache); the median of a few processes, as one start varies by +-0.2 s.
+            warm = float(
+                np.median(
+                    [
+                        C.run_worker(SCRIPT, [*args, "--repeats", "0"], env=env)[0]
+                        for _ in range(WARM_PROCESSES)
+                    ]
+                )
+            )
             rows.append(
                 [
                     f"Dopri8 {spp}/period",
                     len(r["devices"]),
-                    end_to_end,
+                    cold,
+                    warm,
                     r["median_s"],
                     err,
-                    odeint_total / end_to_end,
+                    odeint_total / cold,
+                    odeint_total / warm,
                     odeint_total / r["median_s"],
                 ]
             )
@@ -152,10 +158,12 @@ def benchmark(quick=False, write=True):
             [
                 "jaxpend",
                 "devices",
-                "end to end (process), s",
+                "end to end, cold cache, s",
+                f"end to end, warm cache (median of {WARM_PROCESSES}), s",
                 "sweep (compiled), s",
                 "error",
-                "x odeint end to end",
+                "x odeint cold",
+                "x odeint warm",
                 "x odeint compiled",
             ],
             rows,
@@ -185,8 +193,10 @@ if __name__ == "__main__":
     parser.add_argument("--samples", type=int, default=200)
     parser.add_argument("--spp", type=int, default=32)
     parser.add_argument("--repeats", type=int, default=1)
+    parser.add_argument("--cache", default=None)
     args = parser.parse_args()
     if args.worker:
-        print(json.dumps(worker(args.n, args.transient, args.samples, args.spp, args.repeats)))
+        result = worker(args.n, args.transient, args.samples, args.spp, args.repeats, args.cache)
+        print(json.dumps(result))
     else:
         print(benchmark(quick=args.quick)["markdown"])

@@ -32,6 +32,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _common as C  # noqa: E402
 
 SCRIPT = os.path.abspath(__file__)
+WARM_PROCESSES = 5
 
 
 # --------------------------------------------------------------------------- workers
@@ -386,12 +387,20 @@ def benchmark(quick=False, write=True):
     for devices in (1, 2):
         for spp in sorted({32, match_spp}, reverse=True):
             cache = tempfile.mkdtemp(prefix="jaxpend-bench-cache-")
-            for state in ("cold cache", "warm cache"):
-                wall, out = run_jaxpend(
-                    [n_target], [("dopri8", spp)], devices=devices, repeats=0, cache=cache
-                )
+            # One cold process fills the cache; warm processes are then repeated and the
+            # median kept, because one process start varies by +-0.2 s on this machine.
+            for state, processes in (("cold cache", 1), ("warm cache", WARM_PROCESSES)):
+                runs = [
+                    run_jaxpend(
+                        [n_target], [("dopri8", spp)], devices=devices, repeats=0, cache=cache
+                    )
+                    for _ in range(processes)
+                ]
+                walls = [wall for wall, _ in runs]
+                wall, out = runs[walls.index(sorted(walls)[len(walls) // 2])]
                 whole[f"Dopri8/{spp}, {devices} device(s), {state}"] = {
                     "wall_s": wall,
+                    "walls_s": walls,
                     "error": out["records"][0]["error"],
                     "import_s": out["import_s"],
                     "compile_counts": out["compile_counts"],
@@ -470,7 +479,8 @@ def benchmark(quick=False, write=True):
             ],
             rows_n,
         ),
-        f"\n## Whole processes at N = {n_target} (import + compile + run)\n",
+        f"\n## Whole processes at N = {n_target} (import + compile + run)\n\n"
+        f"Warm cache: median of {WARM_PROCESSES} processes (range in brackets).\n",
         C.markdown_table(
             [
                 "jaxpend run",
@@ -484,7 +494,9 @@ def benchmark(quick=False, write=True):
             [
                 [
                     k,
-                    v["wall_s"],
+                    f"{v['wall_s']:.2f} ({min(v['walls_s']):.2f}-{max(v['walls_s']):.2f})"
+                    if len(v["walls_s"]) > 1
+                    else f"{v['wall_s']:.2f}",
                     v["import_s"],
                     v["compile_counts"]["trace_s"],
                     v["error"],

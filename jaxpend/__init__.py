@@ -1,7 +1,5 @@
 """jaxpend: a JAX-accelerated, vectorised explorer for the damped driven pendulum."""
 
-import importlib.metadata
-
 from . import _precision  # noqa: F401  (turns on JAX's x64 mode; see _precision.py)
 from ._basins import Basins as Basins
 from ._basins import basins as basins
@@ -32,7 +30,15 @@ from ._sweep import run_sweep as run_sweep
 from ._two_trajectory import TwoTrajectoryLyapunov as TwoTrajectoryLyapunov
 from ._two_trajectory import two_trajectory_lyapunov as two_trajectory_lyapunov
 
-try:
-    __version__ = importlib.metadata.version("jaxpend")
-except importlib.metadata.PackageNotFoundError:  # running from a source tree
-    __version__ = "0.0.0"
+
+def __getattr__(name):
+    # The version is looked up on first use: importlib.metadata costs ~30 ms to import,
+    # which every short run would pay (benchmarks/README.md, "levers").
+    if name == "__version__":
+        import importlib.metadata
+
+        try:
+            return importlib.metadata.version("jaxpend")
+        except importlib.metadata.PackageNotFoundError:  # running from a source tree
+            return "0.0.0"
+    raise AttributeError(f"module 'jaxpend' has no attribute {name!r}")
