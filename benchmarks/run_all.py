@@ -28,7 +28,9 @@ def main(argv=None):
     if unknown:
         parser.error(f"unknown benchmark(s) {sorted(unknown)}; allowed: {', '.join(ORDER)}")
     failed = []
-    summary = [f"# Benchmark summary\n\n{C.machine_header(C.machine_info())}\n"]
+    header = f"# Benchmark summary\n\n{C.machine_header(C.machine_info())}\n"
+    # `--only` re-runs some benchmarks: the others keep their lines from the last run.
+    lines = _previous_summary_lines()
     for name in names:
         start = time.perf_counter()
         print(f"== {name}", flush=True)
@@ -39,13 +41,22 @@ def main(argv=None):
             failed.append(name)
             continue
         took = time.perf_counter() - start
-        summary.append(f"- [{name}]({name}.md): {took:.0f} s")
+        lines[name] = f"- [{name}]({name}.md): {took:.0f} s"
         print(report["markdown"], flush=True)
-    C.write_result("summary", "\n".join(summary))
+    C.write_result("summary", "\n".join([header, *(lines[n] for n in ORDER if n in lines)]))
     if failed:
         print(f"failed: {', '.join(failed)}", file=sys.stderr)
         return 1
     return 0
+
+
+def _previous_summary_lines() -> dict:
+    path = os.path.join(C.RESULTS, "summary.md")
+    if not os.path.exists(path):
+        return {}
+    with open(path) as f:
+        rows = [line.rstrip() for line in f if line.startswith("- [")]
+    return {row[3 : row.index("]")]: row for row in rows}
 
 
 if __name__ == "__main__":

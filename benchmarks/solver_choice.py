@@ -9,7 +9,7 @@ Question: which way of integrating a batch is fast *and* keeps members independe
 3. One adaptive step shared by the whole batched state: `diffeqsolve` over y of shape
    (2, N) with a PIDController. Fast, but the step size is chosen from every member's
    error, so members are coupled: the chaotic member A = 1.5 is integrated alone and in
-   a batch of 100, and its theta(200) compared.
+   two batches of 100 with different batch-mates, and its theta(200) compared.
 
 Every time is printed with its error at t = 200 against DOP853 at rtol 1e-13 on the
 period-1 window A in [1.30, 1.40].
@@ -98,9 +98,14 @@ def benchmark(quick=False, write=True):
 
         record("adaptive, one step shared by the batch", f"Tsit5 rtol {rtol:g}", fn)
 
-    # Independence: the A = 1.5 member alone and in a batch of 100 (others in [1, 1.5)).
+    # Independence: the A = 1.5 member alone, in a batch of 100 (others in [1, 1.5)),
+    # and in another batch of 100 (others in [0.9, 1.45]). Between the two batches of
+    # 100 the compiled program is the same, so any difference is coupling; between a
+    # batch of 1 and one of 100 XLA compiles different (scalar and vector) code, whose
+    # roundings may differ by an ulp, which this chaotic member amplifies by ~e^22.
     companions = np.linspace(1.0, 1.5, 100)[:-1]
     alone, batch = jnp.asarray([1.5]), jnp.asarray(np.concatenate([[1.5], companions]))
+    other_batch = jnp.asarray(np.concatenate([[1.5], np.linspace(0.9, 1.45, 99)]))
     coupling = []
 
     def theta_fixed(a):
@@ -123,8 +128,8 @@ def benchmark(quick=False, write=True):
         ("adaptive, per member (Dopri8 rtol 1e-8)", theta_member),
         ("adaptive, one shared step (Tsit5 rtol 1e-8)", theta_shared),
     ):
-        a, b = float(f(alone)), float(f(batch))
-        coupling.append([name, a, b, abs(a - b)])
+        a, b, c = float(f(alone)), float(f(batch)), float(f(other_batch))
+        coupling.append([name, a, b, c, abs(a - b), abs(b - c)])
         print(coupling[-1], flush=True)
 
     md = [
@@ -136,8 +141,22 @@ def benchmark(quick=False, write=True):
             ["method", "setting", "time, s", "per trajectory, s", "error at t=200", "mean steps"],
             rows,
         ),
-        "\n## Independence: theta(200) of the A = 1.5 member, alone and in a batch of 100\n",
-        C.markdown_table(["method", "alone, rad", "in batch, rad", "difference, rad"], coupling),
+        "\n## Independence: theta(200) of the A = 1.5 member, alone and in two batches of "
+        "100\n\nThe two batches of 100 run the same compiled program, so their difference "
+        "is coupling. Alone (a batch of 1) XLA compiles other code, whose rounding may "
+        "differ by an ulp; the chaos of this member (lambda = 0.11 1/s) amplifies that by "
+        "~e^22 over 200 s.\n",
+        C.markdown_table(
+            [
+                "method",
+                "alone, rad",
+                "in batch, rad",
+                "in other batch, rad",
+                "alone - batch, rad",
+                "batch - other batch, rad",
+            ],
+            coupling,
+        ),
     ]
     markdown = "\n".join(md)
     data = {"machine": info, "n": n, "rows": rows, "coupling": coupling}

@@ -405,25 +405,28 @@ def benchmark(quick=False, write=True):
                     "import_s": out["import_s"],
                     "compile_counts": out["compile_counts"],
                 }
-    sc_wall, sc = C.run_worker(
-        SCRIPT,
-        [
-            "--worker",
-            "scipy",
-            "--n",
-            str(n_target),
-            "--subset",
-            str(subset),
-            "--method",
-            "odeint-paper",
-        ],
-    )
-    odeint_whole = sc_wall + (n_target - subset) * sc["per_trajectory_s"]
+    # odeint's whole process: its imports and a measured subset, scaled to N. One
+    # subset's median per trajectory moved from 8 to 12 ms between runs of this script
+    # on the shared machine, so three processes of 200 (quick: 24) are run and the
+    # median estimate is kept.
+    whole_subset = 24 if quick else 200
+    odeint_runs = []
+    for _ in range(3):
+        sc_wall, sc = C.run_worker(
+            SCRIPT,
+            ["--worker", "scipy", "--n", str(n_target), "--subset", str(whole_subset)]
+            + ["--method", "odeint-paper"],
+        )
+        odeint_runs.append((sc_wall + (n_target - whole_subset) * sc["per_trajectory_s"], sc))
+    odeint_estimates = sorted(total for total, _ in odeint_runs)
+    odeint_whole = odeint_estimates[1]
+    sc = next(run for total, run in odeint_runs if total == odeint_whole)
     sc["error"] = odeint_paper["error"]  # same call, same members, measured in section 1
     nb_wall, _ = run_numba([n_target], [nb_spp], repeats=0)
     data["whole_process"] = {
         "jaxpend": whole,
         "odeint_paper_s": odeint_whole,
+        "odeint_paper_estimates_s": odeint_estimates,
         "odeint_error": sc["error"],
         "numba_s": nb_wall,
         "numba_spp": nb_spp,
@@ -506,9 +509,10 @@ def benchmark(quick=False, write=True):
                 for k, v in whole.items()
             ],
         ),
-        f"\nodeint (the paper's call, one at a time): {odeint_whole:.1f} s "
-        f"(process with {subset} trajectories, {sc_wall:.2f} s, plus "
-        f"{n_target - subset} x {sc['per_trajectory_s'] * 1e3:.2f} ms), error "
+        f"\nodeint (the paper's call, one at a time): {odeint_whole:.1f} s, the median of "
+        f"3 processes of {whole_subset} trajectories scaled to {n_target} "
+        f"({odeint_estimates[0]:.1f}-{odeint_estimates[2]:.1f} s; "
+        f"{sc['per_trajectory_s'] * 1e3:.2f} ms per trajectory), error "
         f"{sc['error']:.2e}. numba RK4/{nb_spp} whole process: {nb_wall:.2f} s.\n",
     ]
     markdown = "\n".join(md)
