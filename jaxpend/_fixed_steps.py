@@ -4,12 +4,11 @@
 nothing of `diffeqsolve` beyond the solver's `step` and its dense interpolation:
 there is no step-size control, no event, and the step count is known before the
 loop starts. `diffeqsolve` traces the step twice and wraps it in a checkpointed while
-loop, which for the unrolled Dopri8 of a pendulum took 0.7 s of tracing and 0.1 s of
-lowering on every process start; this loop traces the step once (0.2 s), which is
-most of what separates a short `jaxpend` run from its import
+loop, which for the unrolled Dopri8 of a pendulum took 0.78 s of tracing and 0.11 s of
+lowering on every process start; this loop traces the step once (0.19 s for both)
 (benchmarks/README.md, "levers"). The arithmetic is diffrax's own: the same
 `solver.step` and `solver.interpolation_cls` at the same times, so results agree with
-`diffeqsolve` to rounding (tests/test_solve.py).
+`diffeqsolve` to rounding (tests/test_fixed_steps.py).
 """
 
 import jax
@@ -65,21 +64,54 @@ def solve_constant_steps(
     solver reported a failure on any step (only implicit solvers can).
     """
     tableau = _explicit_tableau(solver)
-    if on_grid and tableau is not None:
-        return _solve_on_grid(term, tableau, t0, t1, dt, y0, step_of_save, n_steps, args)
     dtype = y0.dtype
     t0, t1, dt = (jnp.asarray(x, dtype) for x in (t0, t1, dt))
-    n_save = save_ts.shape[0]
+
+    def step_times(j):
+        t_start = t0 + j.astype(dtype) * dt
+        # The last step ends on t1 exactly, whatever the rounding of n_steps * dt.
+        return t_start, jnp.where(j + 1 == n_steps, t1, t0 + (j + 1).astype(dtype) * dt)
+
+    def save_all_of_step(j, state_at, out, next_save):
+        """Write `state_at(i)` for every save i of step j, from `next_save` on."""
+
+        def saves_left(saving):
+            i, _ = saving
+            return (i < n_save) & (step_of_save[jnp.minimum(i, n_save - 1)] == j)
+
+        def save(saving):
+            i, out = saving
+            return i + 1, out.at[i].set(state_at(i).astype(dtype))
+
+        return jax.lax.while_loop(saves_left, save, (next_save, out))
+
+    n_save = step_of_save.shape[0]
+    out = jnp.zeros((n_save, *y0.shape), dtype)
+    no_save_yet = jnp.zeros((), jnp.int32)
+
+    if on_grid and tableau is not None:
+        # Every save on a step's end: unrolled steps only, each state saved as reached.
+        # One step function is traced instead of two plus a dense output, which halves
+        # the program that every process start traces and lowers (benchmarks/README.md).
+        def grid_step(j, carry):
+            y, out, next_save = carry
+            t_start, t_end = step_times(j)
+            y = explicit_rk_step(term, tableau, t_start, t_end - t_start, y, args)
+            next_save, out = save_all_of_step(j, lambda i: y, out, next_save)
+            return y, out, next_save
+
+        next_save, out = save_all_of_step(-1, lambda i: y0, out, no_save_yet)
+        _, out, _ = jax.lax.fori_loop(0, n_steps, grid_step, (y0, out, next_save))
+        return out, jnp.zeros((), bool)
+
     # A step that holds no save needs neither the dense output (stacking every stage,
     # a copy of 14 states per Dopri8 step) nor the first-same-as-last stage: for an
     # explicit tableau such steps take the cheaper unrolled step, the same arithmetic
-    # to the last bit (measured 1.3x faster for 20000 members saved only at t1).
-
-    def step(j, carry):
+    # to the last bit (tests/test_unrolled_step.py; measured 2-2.7x faster for 20000
+    # members saved only at t1).
+    def dense_step(j, carry):
         y, state, fsal_valid, out, next_save, failed = carry
-        t_start = t0 + j.astype(dtype) * dt
-        # The last step ends on t1 exactly, whatever the rounding of n_steps * dt.
-        t_end = jnp.where(j + 1 == n_steps, t1, t0 + (j + 1).astype(dtype) * dt)
+        t_start, t_end = step_times(j)
         has_save = (next_save < n_save) & (step_of_save[jnp.minimum(next_save, n_save - 1)] == j)
 
         def step_and_save(y, state, out, next_save):
@@ -89,16 +121,9 @@ def solve_constant_steps(
                 term, t_start, t_end, y, args, state, made_jump=~fsal_valid
             )
             interpolation = solver.interpolation_cls(t0=t_start, t1=t_end, **dense_info)
-
-            def saves_left_in_this_step(saving):
-                i, _ = saving
-                return (i < n_save) & (step_of_save[jnp.minimum(i, n_save - 1)] == j)
-
-            def save(saving):
-                i, out = saving
-                return i + 1, out.at[i].set(interpolation.evaluate(save_ts[i]).astype(dtype))
-
-            next_save, out = jax.lax.while_loop(saves_left_in_this_step, save, (next_save, out))
+            next_save, out = save_all_of_step(
+                j, lambda i: interpolation.evaluate(save_ts[i]), out, next_save
+            )
             return y_next, state, jnp.array(True), out, next_save, result != RESULTS.successful
 
         def step_only(y, state, out, next_save):
@@ -113,42 +138,6 @@ def solve_constant_steps(
         return y, state, fsal_valid, out, next_save, failed | step_failed
 
     state = solver.init(term, t0, t0 + dt, y0, args)
-    carry = (y0, state, jnp.array(True), jnp.zeros((n_save, *y0.shape), dtype))
-    carry = (*carry, jnp.zeros((), jnp.int32), jnp.zeros((), bool))
-    _, _, _, out, _, failed = jax.lax.fori_loop(0, n_steps, step, carry)
+    carry = (y0, state, jnp.array(True), out, no_save_yet, jnp.zeros((), bool))
+    _, _, _, out, _, failed = jax.lax.fori_loop(0, n_steps, dense_step, carry)
     return out, failed
-
-
-def _solve_on_grid(term, tableau, t0, t1, dt, y0, step_of_save, n_steps, args):
-    """Every save on a step's end: unrolled steps only, each state saved as reached.
-
-    One step function is traced instead of two plus a dense output, which halves the
-    program that every process start traces and lowers (benchmarks/README.md).
-    """
-    dtype = y0.dtype
-    t0, t1, dt = (jnp.asarray(x, dtype) for x in (t0, t1, dt))
-    n_save = step_of_save.shape[0]
-
-    def save_states_of_step(j, y, out, next_save):
-        def saves_left(saving):
-            i, _ = saving
-            return (i < n_save) & (step_of_save[jnp.minimum(i, n_save - 1)] == j)
-
-        def save(saving):
-            i, out = saving
-            return i + 1, out.at[i].set(y)
-
-        return jax.lax.while_loop(saves_left, save, (next_save, out))
-
-    def step(j, carry):
-        y, out, next_save = carry
-        t_start = t0 + j.astype(dtype) * dt
-        t_end = jnp.where(j + 1 == n_steps, t1, t0 + (j + 1).astype(dtype) * dt)
-        y = explicit_rk_step(term, tableau, t_start, t_end - t_start, y, args)
-        next_save, out = save_states_of_step(j, y, out, next_save)
-        return y, out, next_save
-
-    out = jnp.zeros((n_save, *y0.shape), dtype)
-    next_save, out = save_states_of_step(-1, y0, out, jnp.zeros((), jnp.int32))
-    _, out, _ = jax.lax.fori_loop(0, n_steps, step, (y0, out, next_save))
-    return out, jnp.zeros((), bool)

@@ -59,16 +59,11 @@ def initial_state(y0, dtype=None) -> Array:
 
     An array whose first axis has length 2 is taken to be already stacked.
     """
-    if isinstance(y0, tuple | list):
-        if len(y0) != 2:
-            raise ValueError(f"y0 must be a pair (position, velocity), got {len(y0)} items")
-        first, second = (jnp.asarray(c, dtype) for c in y0)
-        first, second = jnp.broadcast_arrays(first, second)
-        return jnp.stack([first, second])
-    y0 = jnp.asarray(y0, dtype)
-    if y0.ndim == 0 or y0.shape[0] != 2:
-        raise ValueError(f"y0 must have shape (2, *batch) or be a pair, got shape {y0.shape}")
-    return y0
+    parts, pair = _initial_state_parts(y0)
+    if pair:
+        first, second = (jnp.asarray(c, dtype) for c in parts)
+        return jnp.stack(jnp.broadcast_arrays(first, second))
+    return jnp.asarray(parts[0], dtype)
 
 
 def batched_initial_state(model, y0, dtype) -> tuple[Array, tuple[int, ...]]:
@@ -77,19 +72,37 @@ def batched_initial_state(model, y0, dtype) -> tuple[Array, tuple[int, ...]]:
     **Raises:** `ValueError` for a non-finite initial state given as concrete values.
     """
     y0 = initial_state(y0, dtype)
-    try:
-        host = np.asarray(y0)
-    except Exception:  # a tracer inside jit: nothing to check on the host
-        host = None
-    if host is not None and not np.all(np.isfinite(host)):
-        raise ValueError(
-            f"y0 must be finite, got {host[~np.isfinite(host)].reshape(-1)[0]!r} "
-            f"among its {host.size} values"
-        )
+    _check_finite([y0])
     shape = jnp.broadcast_shapes(batch_shape(model), y0.shape[1:])
     leading = (1,) * (len(shape) - (y0.ndim - 1))
     y0 = jnp.broadcast_to(y0.reshape((2, *leading, *y0.shape[1:])), (2, *shape))
     return y0, shape
+
+
+def _initial_state_parts(y0) -> tuple[list, bool]:
+    """The components of `y0` as given, and whether it is a pair; its shape is checked."""
+    if isinstance(y0, tuple | list):
+        if len(y0) != 2:
+            raise ValueError(f"y0 must be a pair (position, velocity), got {len(y0)} items")
+        return list(y0), True
+    if jnp.ndim(y0) == 0 or jnp.shape(y0)[0] != 2:
+        raise ValueError(f"y0 must have shape (2, *batch) or be a pair, got shape {jnp.shape(y0)}")
+    return [y0], False
+
+
+def _check_finite(parts) -> None:
+    """Refuse non-finite values among concrete parts (tracers inside jit are skipped)."""
+    hosts = []
+    for part in parts:
+        try:
+            hosts.append(np.asarray(part))
+        except Exception:  # a tracer inside jit: nothing to check on the host
+            return
+    bad = np.concatenate([h[~np.isfinite(h)].reshape(-1) for h in hosts])
+    if bad.size:
+        raise ValueError(
+            f"y0 must be finite, got {bad[0]!r} among its {sum(h.size for h in hosts)} values"
+        )
 
 
 def _save_times(t0, t1, ts, n_save):
@@ -226,36 +239,20 @@ def simulate(
 
 
 def _checked_initial_state(y0, dtype):
-    """`y0` checked on the host like `initial_state`, and its batch shape.
+    """`y0` checked on the host like `batched_initial_state`, and its batch shape.
 
     Python scalars become numpy arrays, so that `jit` traces them rather than compiling
     one program per value; JAX arrays pass through untouched (they may be sharded).
+    Nothing is stacked here: that would be an eager XLA program of its own.
 
     **Raises:** `ValueError` for a malformed or non-finite initial state.
     """
-
-    def dynamic(x):
-        return x if isinstance(x, jax.Array) else np.asarray(x, dtype)
-
-    if isinstance(y0, tuple | list):
-        if len(y0) != 2:
-            raise ValueError(f"y0 must be a pair (position, velocity), got {len(y0)} items")
-        y0 = tuple(dynamic(c) for c in y0)
-        parts = [np.asarray(c) for c in y0]
-        shape = np.broadcast_shapes(*(p.shape for p in parts))
-    else:
-        y0 = dynamic(y0)
-        parts = [np.asarray(y0)]
-        if parts[0].ndim == 0 or parts[0].shape[0] != 2:
-            raise ValueError(
-                f"y0 must have shape (2, *batch) or be a pair, got shape {parts[0].shape}"
-            )
-        shape = parts[0].shape[1:]
-    for part in parts:
-        if not np.all(np.isfinite(part)):
-            bad = part[~np.isfinite(part)].reshape(-1)[0]
-            raise ValueError(f"y0 must be finite, got {bad!r} among its {part.size} values")
-    return y0, shape
+    parts, pair = _initial_state_parts(y0)
+    parts = [x if isinstance(x, jax.Array) else np.asarray(x, dtype) for x in parts]
+    _check_finite(parts)
+    if pair:
+        return tuple(parts), np.broadcast_shapes(*(p.shape for p in parts))
+    return parts[0], parts[0].shape[1:]
 
 
 def _natural_period(model) -> np.ndarray:

@@ -61,3 +61,23 @@ def test_default_solver_in_diffeqsolve_matches_dopri8():
     np.testing.assert_array_equal(fast.stats["num_steps"], slow.stats["num_steps"])
     np.testing.assert_allclose(fast.ys, slow.ys, rtol=0, atol=1e-11)
     assert isinstance(DEFAULT_SOLVER, diffrax.Dopri8)
+
+
+def test_explicit_rk_step_equals_the_solver_step_bit_for_bit():
+    """`_fixed_steps.py` mixes both within one run (steps without a save take the
+    unrolled one), which is sound only if they give the same state to the last bit."""
+    model = jaxpend.DampedDrivenPendulum(A=jnp.linspace(1.2, 1.5, 64))
+    y = jnp.stack([jnp.linspace(-3.0, 3.0, 64), jnp.linspace(-2.0, 2.0, 64)])
+    term = diffrax.ODETerm(model)
+    t0 = jnp.asarray(12.1)
+    t1 = t0 + 3 * np.pi / 32
+
+    def unrolled(y):
+        tableau = _stepping._explicit_tableau(DEFAULT_SOLVER)
+        return _stepping.explicit_rk_step(term, tableau, t0, t1 - t0, y, None)
+
+    def solver_step(y):
+        state = DEFAULT_SOLVER.init(term, t0, t1, y, None)
+        return DEFAULT_SOLVER.step(term, t0, t1, y, None, state, made_jump=True)[0]
+
+    np.testing.assert_array_equal(jax.jit(unrolled)(y), jax.jit(solver_step)(y))
