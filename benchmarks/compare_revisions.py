@@ -47,8 +47,10 @@ print(json.dumps({"seconds": time.perf_counter() - start, "checksum": int(np.sum
 
 
 def _run(tree, command):
+    # The working directory too: `python -c` puts it first on sys.path, ahead of
+    # PYTHONPATH, so from this repository both runs would import this tree.
     env = dict(os.environ, PYTHONPATH=tree)
-    done = subprocess.run(command, env=env, capture_output=True, text=True, timeout=900)
+    done = subprocess.run(command, env=env, cwd=tree, capture_output=True, text=True, timeout=900)
     if done.returncode:
         raise RuntimeError(done.stderr[-2000:])
     return json.loads(done.stdout[done.stdout.index("{") :])

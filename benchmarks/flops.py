@@ -96,8 +96,9 @@ def count_step(dtype, every_parameter=False):
     import jax.numpy as jnp
 
     import jaxpend
+    from jaxpend._runge_kutta import explicit_rk_step
     from jaxpend._sin import sin
-    from jaxpend._stepping import DEFAULT_SOLVER, PhaseTime, _explicit_tableau, explicit_rk_step
+    from jaxpend._stepping import DEFAULT_SOLVER, PhaseTime, _explicit_tableau
 
     n = 4096
     model = jaxpend.DampedDrivenPendulum(A=jnp.linspace(1.0, 1.5, n, dtype=dtype))
@@ -121,7 +122,7 @@ def count_step(dtype, every_parameter=False):
     field_counts = _count(jax.make_jaxpr(lambda y: term.vf(zero, y, None))(y).jaxpr, n, {})
     h = 1.0 / 32
     step_counts = _count(
-        jax.make_jaxpr(lambda y: explicit_rk_step(term, tableau, zero, h, y, None))(y).jaxpr,
+        jax.make_jaxpr(lambda y: explicit_rk_step(term.vf, tableau, zero, h, y, None))(y).jaxpr,
         n,
         {},
     )

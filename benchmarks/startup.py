@@ -38,14 +38,23 @@ def _reference(a):
     return sol.y[:, -1]
 
 
+_REPOSITORY = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _in_tree(tree):
+    """Keyword arguments that run a subprocess on `tree`'s jaxpend (None: this one).
+
+    The working directory matters as much as PYTHONPATH: `python -m` puts it first on
+    sys.path, ahead of PYTHONPATH."""
+    tree = tree or _REPOSITORY
+    return dict(env=dict(os.environ, PYTHONPATH=tree), cwd=tree)
+
+
 def _process_seconds(command, tree, repeats):
-    env = dict(os.environ)
-    if tree:
-        env["PYTHONPATH"] = tree
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
-        subprocess.run(command, env=env, capture_output=True, timeout=600)
+        subprocess.run(command, capture_output=True, timeout=600, **_in_tree(tree))
         times.append(time.perf_counter() - start)
     return statistics.median(times), times
 
@@ -78,10 +87,7 @@ def main():
     }
     for name, tree in trees.items():
         subprocess.run(
-            simulate,
-            env=dict(os.environ, **({"PYTHONPATH": tree} if tree else {})),
-            capture_output=True,
-            timeout=600,
+            simulate, capture_output=True, timeout=600, **_in_tree(tree)
         )  # fills the compile cache
         for label, command in commands.items():
             rows[f"{name}: {label}"] = _process_seconds(command, tree, args.repeats)

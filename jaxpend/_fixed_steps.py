@@ -1,22 +1,23 @@
-"""Constant steps shared by a whole batch: a diffrax solver stepped in one plain loop.
+"""Constant steps shared by a whole batch: a Runge-Kutta method stepped in one plain loop.
 
 `simulate`'s default (constant steps, one drive period shared by the batch) needs
-nothing of `diffeqsolve` beyond the solver's `step` and its dense interpolation:
+nothing of `diffeqsolve` beyond a solver's `step` and its dense interpolation:
 there is no step-size control, no event, and the step count is known before the
 loop starts. `diffeqsolve` traces the step twice and wraps it in a checkpointed while
 loop, which for the unrolled Dopri8 of a pendulum took 0.78 s of tracing and 0.11 s of
 lowering on every process start; this loop traces the step once (0.19 s for both)
-(benchmarks/README.md, "levers"). The arithmetic is diffrax's own: the same
-`solver.step` and `solver.interpolation_cls` at the same times, so results agree with
-`diffeqsolve` to rounding (tests/test_fixed_steps.py).
+(benchmarks/README.md, "levers"). The method is `_runge_kutta.DOPRI8` (diffrax's
+Dopri8 without importing diffrax) or a diffrax solver behind the same protocol
+(`_stepping.DiffraxStepping`); the arithmetic is the solver's own step and dense output
+at the same times, so results agree with `diffeqsolve` to rounding
+(tests/test_fixed_steps.py). Nothing here imports diffrax.
 """
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-from diffrax import RESULTS
 
-from ._stepping import _explicit_tableau, explicit_rk_step
+from ._runge_kutta import explicit_rk_step
 
 __all__ = ["constant_step_plan", "solve_constant_steps"]
 
@@ -52,18 +53,21 @@ def constant_step_plan(t0: float, t1: float, dt: float, save_ts: np.ndarray):
 
 
 def solve_constant_steps(
-    term, solver, t0, t1, dt, y0, save_ts, step_of_save, n_steps, args=None, on_grid=False
+    vf, method, t0, t1, dt, y0, save_ts, step_of_save, n_steps, args=None, on_grid=False
 ):
     """Integrate `n_steps` constant steps from t0 to t1, saving at `save_ts`.
 
     Must be called under `jit`; `y0` is an array (the batch's state), and every scalar
     argument may be traced, so spans with the same number of saves share one program.
-    `step_of_save` and `on_grid` come from `constant_step_plan`; `on_grid` is static.
+    `vf(t, y, args)` returns state-shaped values (`_runge_kutta.state_shaped`);
+    `method` follows the protocol of `_runge_kutta.Dopri8` (`init`, `step`,
+    `interpolate`, `tableau`). `step_of_save` and `on_grid` come from
+    `constant_step_plan`; `on_grid` is static.
 
     **Returns:** `(ys, failed)`: states of shape (n_save, *y0.shape), and whether the
     solver reported a failure on any step (only implicit solvers can).
     """
-    tableau = _explicit_tableau(solver)
+    tableau = method.tableau
     dtype = y0.dtype
     t0, t1, dt = (jnp.asarray(x, dtype) for x in (t0, t1, dt))
 
@@ -96,7 +100,7 @@ def solve_constant_steps(
         def grid_step(j, carry):
             y, out, next_save = carry
             t_start, t_end = step_times(j)
-            y = explicit_rk_step(term, tableau, t_start, t_end - t_start, y, args)
+            y = explicit_rk_step(vf, tableau, t_start, t_end - t_start, y, args)
             next_save, out = save_all_of_step(j, lambda i: y, out, next_save)
             return y, out, next_save
 
@@ -117,17 +121,16 @@ def solve_constant_steps(
         def step_and_save(y, state, out, next_save):
             # After a step without dense output the cached stage is stale: made_jump
             # asks the solver to evaluate it afresh.
-            y_next, _, dense_info, state, result = solver.step(
-                term, t_start, t_end, y, args, state, made_jump=~fsal_valid
+            y_next, dense, state, step_failed = method.step(
+                vf, t_start, t_end, y, args, state, made_jump=~fsal_valid
             )
-            interpolation = solver.interpolation_cls(t0=t_start, t1=t_end, **dense_info)
             next_save, out = save_all_of_step(
-                j, lambda i: interpolation.evaluate(save_ts[i]), out, next_save
+                j, lambda i: method.interpolate(dense, t_start, t_end, save_ts[i]), out, next_save
             )
-            return y_next, state, jnp.array(True), out, next_save, result != RESULTS.successful
+            return y_next, state, jnp.array(True), out, next_save, step_failed
 
         def step_only(y, state, out, next_save):
-            y_next = explicit_rk_step(term, tableau, t_start, t_end - t_start, y, args)
+            y_next = explicit_rk_step(vf, tableau, t_start, t_end - t_start, y, args)
             return y_next, state, jnp.array(False), out, next_save, jnp.array(False)
 
         if tableau is None:
@@ -137,7 +140,7 @@ def solve_constant_steps(
         y, state, fsal_valid, out, next_save, step_failed = outcome
         return y, state, fsal_valid, out, next_save, failed | step_failed
 
-    state = solver.init(term, t0, t0 + dt, y0, args)
+    state = method.init(vf, t0, t0 + dt, y0, args)
     carry = (y0, state, jnp.array(True), out, no_save_yet, jnp.zeros((), bool))
     _, _, _, out, _, failed = jax.lax.fori_loop(0, n_steps, dense_step, carry)
     return out, failed

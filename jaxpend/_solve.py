@@ -4,18 +4,20 @@ How the batch stays fast and independent (see `docs/design.md` for the measureme
 
 - Default, constant steps: `dt0 = T / steps_per_period` with T the drive period. When
   every member shares T (omega is a scalar) the whole batch is stepped as one state by
-  the plain loop of `_fixed_steps.py` (diffrax's solver and dense output, without
+  the plain loop of `_fixed_steps.py` (Dopri8 and its dense output, without
   `diffeqsolve`'s tracing cost): one step size for all, which is a constant of the
   method and not chosen from any member's state, so no member can influence another.
+  This path imports no diffrax (`_runge_kutta.py` says why), and splits the batch over
+  the local devices, each computing its own members with the same arithmetic.
 - An adaptive `stepsize_controller`, or a batched omega: a shared adaptive step would
   couple the members (a chaotic member moved by 21 rad at t = 200 between two batch
   compositions), so `diffeqsolve` is vmapped over the flattened batch and every member
-  gets its own step sizes. That is slower (measured 3.6x) but exact in its independence.
+  gets its own step sizes (`_diffeqsolve.py`). That is slower (docs/design.md) but exact
+  in its independence.
 """
 
 import math
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -24,10 +26,10 @@ from jaxtyping import Array, Float, Int
 
 from ._fixed_steps import constant_step_plan, solve_constant_steps
 from ._memory import check_fits_in_memory
-from ._options import MAX_STEPS_LIMIT
+from ._options import DEFAULT_STEPS_PER_PERIOD, MAX_STEPS_LIMIT
 from ._precision import resolve_dtype
+from ._runge_kutta import DOPRI8, state_shaped
 from ._status import mask_failed, status_of
-from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD
 from .models import batch_shape, cast_model
 from .models._base import state_names_of
 
@@ -147,8 +149,8 @@ def simulate(
     *,
     ts=None,
     n_save: int = 20000,
-    solver: diffrax.AbstractSolver = DEFAULT_SOLVER,
-    stepsize_controller: diffrax.AbstractStepSizeController = diffrax.ConstantStepSize(),
+    solver=None,
+    stepsize_controller=None,
     steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
     dt0: float | None = None,
     max_steps: int | None = None,
@@ -165,16 +167,22 @@ def simulate(
       pendulum, the paper's).
     - `t0`, `t1`: time span in s (default 0 to 200, the paper's).
     - `ts`: save times; default `n_save` (20000) evenly spaced times in [t0, t1].
-    - `solver`: a diffrax solver (default `diffrax.Dopri8()`).
-    - `stepsize_controller`: default `diffrax.ConstantStepSize()`, stepping
-      `dt0 = T / steps_per_period` with T the drive period (or the oscillator's period).
-      Pass e.g. `diffrax.PIDController(rtol=1e-8, atol=1e-8)` for adaptive steps; each
-      member then gets its own.
+    - `solver`: a diffrax solver; default (None) Dopri8, the same arithmetic as
+      `diffrax.Dopri8()` (without importing diffrax on the constant-step path).
+    - `stepsize_controller`: a diffrax step-size controller; default (None) constant
+      steps `dt0 = T / steps_per_period` with T the drive period (or the oscillator's
+      period), as `diffrax.ConstantStepSize()`. Pass e.g.
+      `diffrax.PIDController(rtol=1e-8, atol=1e-8)` for adaptive steps; each member then
+      gets its own.
     - `steps_per_period`: default 32; error at most 2.4e-9 at t = 200 on the paper's
       problem (A in [1.30, 1.40], median 3.9e-10; docs/design.md).
     - `dt0`: overrides `T / steps_per_period`.
     - `max_steps`: default: the constant-step count, or 100000 for adaptive steps.
     - `precision`: "float64" (default) or "float32".
+
+    With constant steps shared by the batch, the batch is split over the local devices
+    (`jax.local_devices()`) along its last axis when that divides evenly; every member
+    is computed with the same arithmetic wherever it lands.
 
     **Returns:** a `Simulation`.
 
@@ -205,7 +213,7 @@ def simulate(
         advice="use fewer members or fewer save times",
     )
     period = _natural_period(model)
-    adaptive = not isinstance(stepsize_controller, diffrax.ConstantStepSize)
+    adaptive = _is_adaptive(stepsize_controller)
     if dt0 is None:
         dt0 = period / steps_per_period
     elif not (math.isfinite(dt0) and dt0 > 0):
@@ -231,10 +239,14 @@ def simulate(
     )
     # The plain loop of _fixed_steps.py serves explicit Runge-Kutta solvers; others
     # (implicit, multistep) keep diffeqsolve, which knows their root finders' failures.
-    if shared_step and n_steps <= max_steps and isinstance(solver, diffrax.AbstractERK):
+    stepping, spread = None, None
+    if shared_step and n_steps <= max_steps and _is_explicit(solver):
         method, max_steps = ("on_grid" if on_grid else "constant"), None
+        stepping = DOPRI8 if solver is None else _diffrax_stepping(solver)
+        spread = _spread_over_devices(shape)
     else:
         method = "shared" if shared_step else "each"
+        solver, stepsize_controller = _diffeqsolve_defaults(solver, stepsize_controller)
     ys, num_steps, status = _integrate(
         model,
         y0,
@@ -245,11 +257,13 @@ def simulate(
         step_of_save,
         np.asarray(n_steps, np.int32),
         solver,
+        stepping,
         stepsize_controller,
         max_steps,
         shape,
         np.dtype(dtype),
         method,
+        spread,
     )
     return Simulation(
         ts=jnp.asarray(save_ts, dtype),
@@ -257,6 +271,52 @@ def simulate(
         stats={"num_steps": num_steps},
         status=status,
         precision=precision,
+    )
+
+
+def _is_adaptive(controller) -> bool:
+    if controller is None:
+        return False
+    import diffrax  # already imported: the caller made a diffrax controller
+
+    return not isinstance(controller, diffrax.ConstantStepSize)
+
+
+def _is_explicit(solver) -> bool:
+    """Whether the plain constant-step loop can step `solver` (None: the default)."""
+    if solver is None:
+        return True
+    import diffrax  # already imported: the caller made a diffrax solver
+
+    return isinstance(solver, diffrax.AbstractERK)
+
+
+def _diffrax_stepping(solver):
+    from ._stepping import DiffraxStepping
+
+    return DiffraxStepping(solver)
+
+
+def _diffeqsolve_defaults(solver, controller):
+    """The default solver and controller, as diffrax objects, for `diffeqsolve`."""
+    import diffrax
+
+    from ._stepping import DEFAULT_SOLVER
+
+    solver = DEFAULT_SOLVER if solver is None else solver
+    return solver, diffrax.ConstantStepSize() if controller is None else controller
+
+
+def _spread_over_devices(shape: tuple[int, ...]):
+    """A sharding of the state (n, *shape) over the local devices along the batch's last
+    axis, or None where there is one device, the axis does not divide evenly, or the
+    process is one of several (each keeps its own members on its own devices)."""
+    devices = jax.local_devices()
+    if len(devices) < 2 or jax.process_count() > 1 or not shape or shape[-1] % len(devices):
+        return None
+    mesh = jax.sharding.Mesh(np.asarray(devices), ("batch",))
+    return jax.sharding.NamedSharding(
+        mesh, jax.sharding.PartitionSpec(*([None] * len(shape)), "batch")
     )
 
 
@@ -298,24 +358,29 @@ def _integrate(
     step_of_save,
     n_steps,
     solver,
+    stepping,
     controller,
     max_steps,
     shape,
     dtype,
     method,
+    spread,
 ):
     """One compiled program from the user's model and y0 to the final states and status.
 
-    `method`: "constant" (the plain loop, one shared constant step), "on_grid" (the
-    same, every save on a step's end), "shared" (one diffeqsolve over the batched
-    state) or "each" (diffeqsolve vmapped over members).
+    `method`: "constant" (the plain loop of `stepping`, one shared constant step),
+    "on_grid" (the same, every save on a step's end), "shared" (one diffeqsolve of
+    `solver` over the batched state) or "each" (diffeqsolve vmapped over members).
+    `spread`: a sharding for the state over devices, or None.
     """
     model = cast_model(model, dtype)
     y0, _ = batched_initial_state(model, y0, dtype)
+    if spread is not None:
+        y0 = jax.lax.with_sharding_constraint(y0, spread)
     if method in ("constant", "on_grid"):
         ys, failed = solve_constant_steps(
-            diffrax.ODETerm(model),
-            solver,
+            state_shaped(model),
+            stepping,
             t0,
             t1,
             dt0,
@@ -326,53 +391,20 @@ def _integrate(
             on_grid=method == "on_grid",
         )
         num_steps = n_steps
-    elif method == "shared":
-        ys, num_steps, failed = _diffeqsolve(
-            model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps
-        )
     else:
-        ys, num_steps, failed = _solve_each(
-            model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, shape
-        )
+        from ._diffeqsolve import solve_batch, solve_each
+
+        if method == "shared":
+            ys, num_steps, failed = solve_batch(
+                model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps
+            )
+        else:
+            ys, num_steps, failed = solve_each(
+                model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, shape
+            )
     # (n_save, 2, *batch) -> (*batch, n_save, 2)
     ys = jnp.moveaxis(ys, (0, 1), (-2, -1))
     finite = jnp.all(jnp.isfinite(ys), axis=(-2, -1))
     status = status_of(finite, jnp.broadcast_to(failed, shape))
     ys = mask_failed({"ys": ys}, status)["ys"]
     return ys, jnp.broadcast_to(num_steps, shape), status
-
-
-def _diffeqsolve(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps):
-    """diffrax's own loop, without raising: (ys, num_steps, failed)."""
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(model),
-        solver,
-        t0,
-        t1,
-        dt0,
-        y0,
-        saveat=diffrax.SaveAt(ts=save_ts),
-        stepsize_controller=controller,
-        max_steps=max_steps,
-        throw=False,
-    )
-    return sol.ys, sol.stats["num_steps"], sol.result != diffrax.RESULTS.successful
-
-
-def _solve_each(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, shape):
-    """vmap over the flattened batch: every member its own (adaptive) step sizes."""
-    size = math.prod(shape)
-    flat_model = jax.tree_util.tree_map(lambda p: jnp.broadcast_to(p, shape).reshape(size), model)
-    flat_y0 = y0.reshape(y0.shape[0], size)
-    flat_dt0 = jnp.broadcast_to(dt0, shape).reshape(size)
-
-    def one(member, y0_member, dt0_member):
-        return _diffeqsolve(
-            member, y0_member, t0, t1, dt0_member, save_ts, solver, controller, max_steps
-        )
-
-    ys, steps, failed = jax.vmap(one, in_axes=(0, 1, 0), out_axes=(2, 0, 0))(
-        flat_model, flat_y0, flat_dt0
-    )
-    return ys.reshape(ys.shape[:2] + shape), steps.reshape(shape), failed.reshape(shape)
-

@@ -18,6 +18,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float, PyTree
 
 from ._options import DEFAULT_STEPS_PER_PERIOD
+from ._runge_kutta import ExplicitTableau, combine, explicit_rk_step, rk_stages
 
 __all__ = ["PhaseTime", "advance_one_period", "DEFAULT_SOLVER", "DEFAULT_STEPS_PER_PERIOD"]
 
@@ -99,8 +100,8 @@ def advance_one_period(
 # XLA drops the unused last stage and recomputes the first (same count of evaluations).
 
 
-def _explicit_tableau(solver):
-    """(a_lower, b_sol, c) as Python floats for a diffrax explicit RK solver, else None."""
+def _explicit_tableau(solver) -> ExplicitTableau | None:
+    """The `ExplicitTableau` of a diffrax explicit RK solver, else None."""
     tableau = getattr(solver, "tableau", None)
     if not isinstance(solver, diffrax.AbstractERK) or tableau is None:
         return None
@@ -109,7 +110,7 @@ def _explicit_tableau(solver):
     a_lower = tuple(tuple(float(x) for x in row) for row in tableau.a_lower)
     b_sol = tuple(float(x) for x in tableau.b_sol)
     c = (0.0, *(float(x) for x in tableau.c))
-    return a_lower, b_sol, c
+    return ExplicitTableau(a_lower, b_sol, c)
 
 
 def _advance_unrolled(term, tableau, steps_per_period, y, tau0, args):
@@ -118,43 +119,14 @@ def _advance_unrolled(term, tableau, steps_per_period, y, tau0, args):
     # the phase cannot drift, and where steps_per_period * h misses 1 by an ulp the last
     # step is an ulp short, which is far below the method's error. A Python-constant h
     # also runs 2x faster on XLA's CPU backend than a traced one chosen per step
-    # (stroboscope of 20000 members over 21 periods: 0.69 s against 0.29 s; we did not
-    # pin down which XLA pass makes the difference).
+    # (benchmarks/README.md, "levers"; we did not pin down which XLA pass makes the
+    # difference).
     h = 1.0 / steps_per_period
 
     def step(j, y):
-        return explicit_rk_step(term, tableau, tau0 + j * h, h, y, args)
+        return explicit_rk_step(term.vf, tableau, tau0 + j * h, h, y, args)
 
     return jax.lax.fori_loop(0, steps_per_period, step, y)
-
-
-def explicit_rk_step(term, tableau, t, h, y, args):
-    """One explicit RK step of size h from (t, y), its stages written out.
-
-    `tableau` is `_explicit_tableau(solver)`. Only the stages the solution uses are
-    evaluated (no error estimate, no first-same-as-last stage); the sums are those of
-    `_UnrolledDopri8.step`, so the new state is the same to the last bit.
-    """
-    a_lower, b_sol, c = tableau
-    # The last stage whose value the solution uses; later ones (error estimate, FSAL)
-    # are not evaluated.
-    last = max(i for i, b in enumerate(b_sol) if b != 0.0)
-
-    def k_of(vf):  # k = h f, the stage's increment
-        return jax.tree_util.tree_map(lambda leaf: jnp.asarray(h, leaf.dtype) * leaf, vf)
-
-    ks = [k_of(term.vf(t, y, args))]
-    for i in range(1, last + 1):
-        y_i = _combine(y, a_lower[i - 1], ks)
-        ks.append(k_of(term.vf(t + c[i] * h, y_i, args)))
-    return _combine(y, b_sol, ks)
-
-
-def _axpy_sum(y, weighted):
-    out = y
-    for w, k in weighted:
-        out = out + jnp.asarray(w, k.dtype) * k
-    return out
 
 
 class _UnrolledDopri8(diffrax.Dopri8):
@@ -169,39 +141,50 @@ class _UnrolledDopri8(diffrax.Dopri8):
         # that diffeqsolve hands a solver provides (it wraps the user's ODETerm).
         if solver_state is None:
             return super().step(terms, t0, t1, y0, args, solver_state, made_jump)
-        a_lower, b_sol, c = _explicit_tableau(self)
+        tableau = _explicit_tableau(self)
         b_error = tuple(float(x) for x in self.tableau.b_error)
         first_step, f0 = solver_state
         f0 = jax.lax.cond(first_step | made_jump, lambda: terms.vf(t0, y0, args), lambda: f0)
         control = terms.contr(t0, t1)
-        dt = t1 - t0
 
         def k_of(vf):
             return terms.prod(vf, control)
 
-        ks = [k_of(f0)]
-        for i in range(1, len(a_lower)):
-            y_i = _combine(y0, a_lower[i - 1], ks)
-            ks.append(k_of(terms.vf(t0 + c[i] * dt, y_i, args)))
-        y1 = _combine(y0, b_sol, ks)
+        last = len(tableau.a_lower) - 1
+        y1, ks = rk_stages(terms.vf, k_of, tableau, t0, t1 - t0, y0, args, f0, last)
         # First same as last: the final stage is the vector field at (t1, y1).
         f1 = terms.vf(t1, y1, args)
         ks.append(k_of(f1))
         zero = jax.tree_util.tree_map(jnp.zeros_like, y0)
-        y_error = _combine(zero, b_error, ks)
+        y_error = combine(zero, b_error, ks)
         k = jax.tree_util.tree_map(lambda *leaves: jnp.stack(leaves), *ks)
         dense_info = dict(y0=y0, y1=y1, k=k)
         return y1, y_error, dense_info, (jnp.array(False), f1), diffrax.RESULTS.successful
 
 
-def _combine(y, weights, ks):
-    """y + sum_j weights[j] ks[j], zero weights skipped, leaf by leaf."""
-    used = [(w, k) for w, k in zip(weights, ks) if w != 0.0]
-    return jax.tree_util.tree_map(
-        lambda y_leaf, *k_leaves: _axpy_sum(y_leaf, list(zip([w for w, _ in used], k_leaves))),
-        y,
-        *[k for _, k in used],
-    )
+class DiffraxStepping(eqx.Module):
+    """A diffrax solver behind the stepping protocol of `_runge_kutta.Dopri8`, for
+    `_fixed_steps.solve_constant_steps`: `init`, `step` (diffrax's own, reporting its
+    root finder's failures), `interpolate` (the solver's dense output) and `tableau`
+    (for the unrolled steps that save nothing; None for implicit solvers)."""
+
+    solver: diffrax.AbstractSolver
+
+    @property
+    def tableau(self) -> ExplicitTableau | None:
+        return _explicit_tableau(self.solver)
+
+    def init(self, vf, t0, t1, y0, args):
+        return self.solver.init(diffrax.ODETerm(vf), t0, t1, y0, args)
+
+    def step(self, vf, t0, t1, y0, args, state, made_jump):
+        y1, _, dense_info, state, result = self.solver.step(
+            diffrax.ODETerm(vf), t0, t1, y0, args, state, made_jump=made_jump
+        )
+        return y1, dense_info, state, result != diffrax.RESULTS.successful
+
+    def interpolate(self, dense, t0, t1, t):
+        return self.solver.interpolation_cls(t0=t0, t1=t1, **dense).evaluate(t)
 
 
 # Dopri8 with 32 steps per drive period: error 7e-10 at t = 200 on the paper's problem

@@ -14,7 +14,8 @@ import pytest
 
 import jaxpend
 from jaxpend._fixed_steps import constant_step_plan, solve_constant_steps
-from jaxpend._stepping import DEFAULT_SOLVER
+from jaxpend._runge_kutta import DOPRI8, state_shaped
+from jaxpend._stepping import DEFAULT_SOLVER, DiffraxStepping
 from jaxpend.models import cast_model
 
 TOL = {"float64": 1e-13, "float32": 1e-5}
@@ -48,9 +49,16 @@ def test_plan_merges_a_last_step_shorter_than_a_millionth_of_dt():
 
 @pytest.mark.parametrize("precision", ["float64", "float32"])
 @pytest.mark.parametrize(
-    "solver", [DEFAULT_SOLVER, diffrax.Tsit5(), diffrax.Heun()], ids=["dopri8", "tsit5", "heun"]
+    "solver, method",
+    [
+        (diffrax.Dopri8(), DOPRI8),
+        (DEFAULT_SOLVER, DiffraxStepping(DEFAULT_SOLVER)),
+        (diffrax.Tsit5(), DiffraxStepping(diffrax.Tsit5())),
+        (diffrax.Heun(), DiffraxStepping(diffrax.Heun())),
+    ],
+    ids=["own-dopri8", "dopri8", "tsit5", "heun"],
 )
-def test_loop_matches_diffeqsolve_with_constant_steps(solver, precision):
+def test_loop_matches_diffeqsolve_with_constant_steps(solver, method, precision):
     dtype = jnp.float64 if precision == "float64" else jnp.float32
     model = cast_model(jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.35])), dtype)
     y0 = jnp.stack([jnp.full((2,), 0.5, dtype), jnp.zeros((2,), dtype)])
@@ -71,7 +79,15 @@ def test_loop_matches_diffeqsolve_with_constant_steps(solver, precision):
     n_steps, step_of_save, on_grid = constant_step_plan(0.0, t1, DT, save_ts)
     assert n_steps == 40 == int(reference.stats["num_steps"]) and not on_grid
     ys, failed = eqx.filter_jit(solve_constant_steps)(
-        term, solver, 0.0, t1, DT, y0, jnp.asarray(save_ts, dtype), step_of_save, n_steps
+        state_shaped(model),
+        method,
+        0.0,
+        t1,
+        DT,
+        y0,
+        jnp.asarray(save_ts, dtype),
+        step_of_save,
+        n_steps,
     )
     assert ys.dtype == dtype and not bool(failed)
     np.testing.assert_allclose(ys, reference.ys, rtol=0, atol=TOL[precision])
@@ -105,7 +121,7 @@ def test_saves_on_step_ends_equal_the_dense_output_there(precision):
     assert on_grid and n_steps == 41
     dense_plan = np.minimum(np.maximum(step_of_save, 0), n_steps - 1)
     solve = eqx.filter_jit(solve_constant_steps)
-    args = (diffrax.ODETerm(model), DEFAULT_SOLVER, 0.0, t1, DT, y0, jnp.asarray(save_ts, dtype))
+    args = (state_shaped(model), DOPRI8, 0.0, t1, DT, y0, jnp.asarray(save_ts, dtype))
     on_grid_ys, _ = solve(*args, step_of_save, n_steps, on_grid=True)
     dense_ys, _ = solve(*args, dense_plan, n_steps, on_grid=False)
     assert on_grid_ys.dtype == dtype

@@ -1,5 +1,9 @@
 """`simulate` against scipy's DOP853, its convergence order, and batch independence."""
 
+import os
+import subprocess
+import sys
+
 import diffrax
 import jax
 import jax.numpy as jnp
@@ -191,3 +195,39 @@ def test_max_steps_fails_only_the_member_that_reaches_it(implicit):
     assert np.all(np.isnan(sol.ys[2]))
     # The members that finished are untouched: the test above compares them with DOP853.
     assert np.all(np.isfinite(sol.ys[:2]))
+
+
+_TWO_DEVICES = """
+import os, sys
+os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=2"
+import jax
+jax.config.update("jax_enable_x64", True)
+import numpy as np
+import jaxpend
+for n, path in ((8, sys.argv[1]), (7, sys.argv[2])):
+    model = jaxpend.DampedDrivenPendulum(A=np.linspace(1.3, 1.5, n))
+    sol = jaxpend.simulate(model, t1=30.0, n_save=11)
+    print(len(sol.ys.sharding.device_set))
+    np.save(path, np.asarray(sol.ys))
+"""
+
+
+def test_simulate_splits_the_batch_over_local_devices_bit_for_bit(tmp_path):
+    """With two host devices an even batch is computed half on each, an odd one on one
+    device; either way every member is the same to the last bit as on one device."""
+    paths = [str(tmp_path / "even.npy"), str(tmp_path / "odd.npy")]
+    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+    done = subprocess.run(
+        [sys.executable, "-c", _TWO_DEVICES, *paths],
+        capture_output=True,
+        text=True,
+        timeout=240,
+        env=env,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split() == ["2", "1"]
+    for n, path in zip((8, 7), paths):
+        alone = jaxpend.simulate(
+            jaxpend.DampedDrivenPendulum(A=np.linspace(1.3, 1.5, n)), t1=30.0, n_save=11
+        )
+        np.testing.assert_array_equal(np.load(path), alone.ys)

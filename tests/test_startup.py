@@ -75,3 +75,17 @@ def test_the_catalog_reads_what_the_classes_say():
         assert info.initial_state == tuple(cls.initial_state)
         assert info.angles == cls.angles and info.positive == cls.positive
         assert info.units == cls.units
+
+
+def test_simulate_at_default_settings_imports_no_diffrax(tmp_path):
+    """The default path (constant steps, Dopri8) needs none of diffrax, optimistix or
+    lineax; an adaptive run does (its controller is diffrax's)."""
+    out = str(tmp_path / "s.npz")
+    default = ["simulate", "--A", "1.3:1.4:4", "--t1", "5", "--n-save", "7", "--out", out]
+    code, heavy, stderr = _probe(default)
+    assert code == 0, stderr
+    assert "jax" in heavy and "diffrax" not in heavy and "optimistix" not in heavy, heavy
+    assert "lineax" not in heavy
+    code, heavy, stderr = _probe([*default, "--rtol", "1e-8"])
+    assert code == 0, stderr
+    assert "diffrax" in heavy

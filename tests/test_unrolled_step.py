@@ -14,6 +14,7 @@ import pytest
 
 import jaxpend
 from jaxpend import _stepping
+from jaxpend._runge_kutta import explicit_rk_step
 from jaxpend._stepping import DEFAULT_SOLVER, PhaseTime, advance_one_period
 from jaxpend.models import cast_model
 
@@ -74,7 +75,7 @@ def test_explicit_rk_step_equals_the_solver_step_bit_for_bit():
 
     def unrolled(y):
         tableau = _stepping._explicit_tableau(DEFAULT_SOLVER)
-        return _stepping.explicit_rk_step(term, tableau, t0, t1 - t0, y, None)
+        return explicit_rk_step(term.vf, tableau, t0, t1 - t0, y, None)
 
     def solver_step(y):
         state = DEFAULT_SOLVER.init(term, t0, t1, y, None)

@@ -86,15 +86,15 @@ def run(args) -> int:
         "held twice while it is computed",
         advice="use fewer points or a smaller --n-save",
     )
-    import diffrax
-
     from .._io import save_npz_atomic
     from .._solve import simulate
     from .._status import STATUS_OK
     from .._sweep_result import describe_failures
 
-    controller = diffrax.ConstantStepSize()
+    controller = None  # constant steps: the path that imports no diffrax
     if args.rtol is not None or args.atol is not None:
+        import diffrax
+
         rtol = args.rtol if args.rtol is not None else args.atol
         atol = args.atol if args.atol is not None else rtol
         controller = diffrax.PIDController(rtol=rtol, atol=atol)
