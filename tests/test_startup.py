@@ -1,9 +1,11 @@
 """Start-up: help and argument errors answer without importing JAX, and `import jaxpend`
 imports nothing heavy until a name is used."""
 
+import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 PROBE = """
@@ -89,3 +91,31 @@ def test_simulate_at_default_settings_imports_no_diffrax(tmp_path):
     code, heavy, stderr = _probe([*default, "--rtol", "1e-8"])
     assert code == 0, stderr
     assert "diffrax" in heavy
+
+
+def test_the_command_exits_quickly_with_its_output_and_files_complete(tmp_path):
+    """`python -m jaxpend` skips the interpreter's teardown (`cli.entry_point`): what the
+    command prints and writes must still be all there, with the right exit status."""
+    out = tmp_path / "s.npz"
+    command = [sys.executable, "-m", "jaxpend", "simulate", "--A", "1.3:1.4:3", "--t1", "5"]
+    done = subprocess.run(
+        [*command, "--n-save", "4", "--out", str(out), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["grid_shape"] == [3]
+    with np.load(out) as data:
+        assert data["ys"].shape == (3, 4, 2) and np.all(np.isfinite(data["ys"]))
+    bad = subprocess.run(
+        [sys.executable, "-m", "jaxpend", "bifurcation", "--A", "1.3"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1
+    assert (
+        subprocess.run([sys.executable, "-m", "jaxpend", "--help"], capture_output=True).returncode
+        == 0
+    )

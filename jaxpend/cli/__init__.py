@@ -8,6 +8,7 @@ subcommand shows and accepts the chosen model's own parameter flags.
 
 import argparse
 import importlib
+import os
 import sys
 
 from ._common import UsageError  # noqa: F401 (re-exported: the type of bad input)
@@ -147,5 +148,46 @@ def main(argv=None) -> int:
         return report_failure(getattr(args, "command", None), error, args)
 
 
+def entry_point() -> None:
+    """The `jaxpend` command: `main()` on `sys.argv`, then exit without tearing down the
+    interpreter.
+
+    Python's shutdown frees every module JAX and its dependencies loaded, one object at
+    a time, which is a sizeable part of a short command's wall time
+    (benchmarks/README.md, "levers"). By the time `main` returns, everything a command
+    writes is closed and synced (`_io.py`), and JAX has written its compilation cache,
+    so nothing is lost by skipping it: output streams and logging are flushed first.
+    A process of a `jax.distributed` run takes the ordinary exit, whose handlers shut
+    the distributed runtime down in step with the other processes.
+    """
+    try:
+        code = main()
+    except SystemExit as stop:  # argparse's usage errors and --help
+        code = stop.code if isinstance(stop.code, int) else (0 if stop.code is None else 2)
+    _exit(code)
+
+
+def _exit(code: int) -> None:
+    import logging
+
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing left to deliver
+            pass
+    logging.shutdown()
+    if _distributed_runtime_running():
+        sys.exit(code)
+    os._exit(code)
+
+
+def _distributed_runtime_running() -> bool:
+    if "jax" not in sys.modules:
+        return False
+    import jax.distributed
+
+    return jax.distributed.is_initialized()
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry_point()
