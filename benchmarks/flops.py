@@ -98,7 +98,7 @@ def count_step(dtype, every_parameter=False):
     import jaxpend
     from jaxpend._runge_kutta import explicit_rk_step
     from jaxpend._sin import sin
-    from jaxpend._stepping import DEFAULT_SOLVER, PhaseTime, _explicit_tableau
+    from jaxpend._stepping import DEFAULT_SOLVER, PhaseTime, tableau_of
 
     n = 4096
     model = jaxpend.DampedDrivenPendulum(A=jnp.linspace(1.0, 1.5, n, dtype=dtype))
@@ -108,7 +108,7 @@ def count_step(dtype, every_parameter=False):
     )
     term = diffrax.ODETerm(PhaseTime(model, model.drive_period))
     y = jnp.zeros((2, n), dtype)
-    tableau = _explicit_tableau(DEFAULT_SOLVER)
+    tableau = tableau_of(DEFAULT_SOLVER)
     a_lower, b_sol, _ = tableau
     last = max(i for i, b in enumerate(b_sol) if b != 0.0)
     stages = last + 1

@@ -82,7 +82,7 @@ def lorenz(sizes, repeats):
     import jax.numpy as jnp
 
     from jaxpend._runge_kutta import explicit_rk_step
-    from jaxpend._stepping import _explicit_tableau
+    from jaxpend._stepping import tableau_of
 
     class Lorenz(eqx.Module):
         p: jax.Array
@@ -91,7 +91,7 @@ def lorenz(sizes, repeats):
             x, yy, z = y[0], y[1], y[2]
             return jnp.stack([10.0 * (yy - x), self.p * x - yy - x * z, x * yy - (8 / 3) * z])
 
-    tableau = _explicit_tableau(diffrax.Tsit5())
+    tableau = tableau_of(diffrax.Tsit5())
     dt, steps = 0.001, 1000
 
     @jax.jit

@@ -24,7 +24,7 @@ def benchmark(quick=False, write=True):
 
     import jaxpend
     from jaxpend._sin import sin
-    from jaxpend._stepping import DEFAULT_SOLVER
+    from jaxpend._diffrax_solvers import UnrolledDopri8
 
     class ComponentLast(eqx.Module):
         """The paper's equation (4) with y of shape (N, 2)."""
@@ -46,7 +46,7 @@ def benchmark(quick=False, write=True):
         def solve(field, y0):
             sol = diffrax.diffeqsolve(
                 diffrax.ODETerm(field),
-                DEFAULT_SOLVER,
+                UnrolledDopri8(),
                 0.0,
                 C.T1,
                 dt0,

@@ -25,7 +25,6 @@ the first parameter, a branch that leaves) gets NaN from there on.
 import dataclasses
 import math
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -171,7 +170,7 @@ def cascade(
     tol: float = 1e-10,
     max_points: int = 400,
     t0: float = 0.0,
-    solver: diffrax.AbstractSolver = DEFAULT_SOLVER,
+    solver=DEFAULT_SOLVER,
     steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
     precision: str = "float64",
 ) -> Cascade:
@@ -512,7 +511,7 @@ def doubling_curves(
     h: float = 1e-4,
     tol: float = 1e-10,
     t0: float = 0.0,
-    solver: diffrax.AbstractSolver = DEFAULT_SOLVER,
+    solver=DEFAULT_SOLVER,
     steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
     precision: str = "float64",
 ) -> DoublingCurves:

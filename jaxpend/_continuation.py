@@ -31,7 +31,6 @@ located value is measured against the steps per period in docs/orbits.md.
 import dataclasses
 import math
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -313,7 +312,7 @@ class _Setup:
     name: str
     periods: int
     tol: float
-    solver: diffrax.AbstractSolver
+    solver: object  # DEFAULT_SOLVER or a diffrax solver
     steps: int
     t0: float
 
@@ -556,7 +555,7 @@ def continue_orbit(
     tol: float = 1e-10,
     halt_on: tuple[str, ...] = (),
     t0: float = 0.0,
-    solver: diffrax.AbstractSolver = DEFAULT_SOLVER,
+    solver=DEFAULT_SOLVER,
     steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
     precision: str = "float64",
 ) -> Branch:

@@ -8,7 +8,7 @@ loop, which for the unrolled Dopri8 of a pendulum took 0.78 s of tracing and 0.1
 lowering on every process start; this loop traces the step once (0.19 s for both)
 (benchmarks/README.md, "levers"). The method is `_runge_kutta.DOPRI8` (diffrax's
 Dopri8 without importing diffrax) or a diffrax solver behind the same protocol
-(`_stepping.DiffraxStepping`); the arithmetic is the solver's own step and dense output
+(`_diffrax_solvers.DiffraxStepping`); the arithmetic is the solver's own step and dense output
 at the same times, so results agree with `diffeqsolve` to rounding
 (tests/test_fixed_steps.py). Nothing here imports diffrax.
 """

@@ -38,7 +38,6 @@ all of them. Meccanica 15, 9-20 and 21-30.
 
 import math
 
-import diffrax
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
@@ -101,7 +100,7 @@ def tangent_lyapunov(
     renormalize_every: int = 1,
     samples: int = 0,
     history: bool = False,
-    solver: diffrax.AbstractSolver = DEFAULT_SOLVER,
+    solver=DEFAULT_SOLVER,
     steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
     precision: str = "float64",
 ) -> LyapunovSpectrum:

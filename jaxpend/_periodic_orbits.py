@@ -27,7 +27,6 @@ fixed point of P^p whose minimal period is q < p is reported once, as period q.
 import dataclasses
 import math
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -35,6 +34,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from ._precision import resolve_dtype
+from ._runge_kutta import VectorFieldTerm
 from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD, PhaseTime, advance_one_period
 from .models._base import angles_of, batch_shape, cast_model, state_names_of
 
@@ -93,7 +93,7 @@ def _wrap(delta, mask):
 
 
 def _one_period(model, y, solver, steps_per_period, t0):
-    term = diffrax.ODETerm(PhaseTime(model, model.drive_period, t0))
+    term = VectorFieldTerm(PhaseTime(model, model.drive_period, t0))
     return advance_one_period(term, solver, steps_per_period, y, 0)
 
 
@@ -102,7 +102,7 @@ def stroboscopic_map(
     y: Float[Array, "n *batch"],  # noqa: F821 (jaxtyping shape)
     periods,
     *,
-    solver: diffrax.AbstractSolver = DEFAULT_SOLVER,
+    solver=DEFAULT_SOLVER,
     steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
     t0: float = 0.0,
 ) -> Float[Array, "n *batch"]:  # noqa: F821 (jaxtyping shape)
@@ -176,7 +176,7 @@ def monodromy(
     y: Float[Array, "n *batch"],  # noqa: F821 (jaxtyping shape)
     periods,
     *,
-    solver: diffrax.AbstractSolver = DEFAULT_SOLVER,
+    solver=DEFAULT_SOLVER,
     steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
     t0: float = 0.0,
 ) -> Float[Array, "*batch n n"]:
@@ -429,7 +429,7 @@ def find_orbits(
     same_tol: float = 1e-6,
     max_iter: int = 20,
     max_step: float = 0.5,
-    solver: diffrax.AbstractSolver = DEFAULT_SOLVER,
+    solver=DEFAULT_SOLVER,
     steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
     precision: str = "float64",
 ) -> OrbitSearch:

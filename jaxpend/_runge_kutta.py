@@ -9,13 +9,14 @@ measures it). The arithmetic is diffrax's `Dopri8` to the last bit: the same tab
 as diffrax does), the same dense output (diffrax's polynomial in the step's local time,
 after Bogacki & Shampine 1990) and the same order of every sum
 (tests/test_runge_kutta.py compares coefficients, steps and dense output with diffrax's
-bit for bit). Solvers other than Dopri8 keep coming from diffrax (`_stepping.py`).
+bit for bit). Solvers other than Dopri8 come from diffrax (`_diffrax_solvers.py`).
 """
 
 import dataclasses
 from collections.abc import Callable
 from typing import NamedTuple
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 
@@ -340,7 +341,7 @@ class Dopri8:
     last, and its dense output. Hashable by value, so it can be a static argument.
 
     The protocol that `_fixed_steps.solve_constant_steps` steps with (a diffrax solver
-    goes through the same protocol in `_stepping.DiffraxStepping`):
+    goes through the same protocol in `_diffrax_solvers.DiffraxStepping`):
 
     - `tableau`: the `ExplicitTableau`, for steps that save nothing;
     - `init(vf, t0, t1, y0, args)`: the state carried between steps;
@@ -386,3 +387,14 @@ class Dopri8:
 
 
 DOPRI8 = Dopri8()
+
+
+class VectorFieldTerm(eqx.Module):
+    """A vector field as the term a step evaluates: `vf(t, y, args)` is the field's value
+    broadcast to the state's shape and dtype (see `state_shaped`), as diffrax's
+    `ODETerm.vf` returns it, so either kind of term serves `_stepping` alike."""
+
+    vector_field: Callable
+
+    def vf(self, t, y, args):
+        return state_shaped(self.vector_field)(t, y, args)

@@ -9,7 +9,6 @@ the number of integration steps. The loop itself is the pass every sweep uses
 
 import math
 
-import diffrax
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
@@ -59,7 +58,7 @@ def stroboscope(
     *,
     transient: int = 300,
     samples: int = 200,
-    solver: diffrax.AbstractSolver = DEFAULT_SOLVER,
+    solver=DEFAULT_SOLVER,
     steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
     precision: str = "float64",
 ) -> Section:

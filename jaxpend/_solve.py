@@ -28,7 +28,7 @@ from ._fixed_steps import constant_step_plan, solve_constant_steps
 from ._memory import check_fits_in_memory
 from ._options import DEFAULT_STEPS_PER_PERIOD, MAX_STEPS_LIMIT
 from ._precision import resolve_dtype
-from ._runge_kutta import DOPRI8, state_shaped
+from ._runge_kutta import DOPRI8, Dopri8, state_shaped
 from ._status import mask_failed, status_of
 from .models import batch_shape, cast_model
 from .models._base import state_names_of
@@ -242,7 +242,7 @@ def simulate(
     stepping, spread = None, None
     if shared_step and n_steps <= max_steps and _is_explicit(solver):
         method, max_steps = ("on_grid" if on_grid else "constant"), None
-        stepping = DOPRI8 if solver is None else _diffrax_stepping(solver)
+        stepping = _stepping_of(solver)
         spread = _spread_over_devices(shape)
     else:
         method = "shared" if shared_step else "each"
@@ -284,15 +284,18 @@ def _is_adaptive(controller) -> bool:
 
 def _is_explicit(solver) -> bool:
     """Whether the plain constant-step loop can step `solver` (None: the default)."""
-    if solver is None:
+    if solver is None or isinstance(solver, Dopri8):
         return True
     import diffrax  # already imported: the caller made a diffrax solver
 
     return isinstance(solver, diffrax.AbstractERK)
 
 
-def _diffrax_stepping(solver):
-    from ._stepping import DiffraxStepping
+def _stepping_of(solver):
+    """What the constant-step loop steps: jaxpend's Dopri8, or a diffrax solver."""
+    if solver is None or isinstance(solver, Dopri8):
+        return DOPRI8
+    from ._diffrax_solvers import DiffraxStepping
 
     return DiffraxStepping(solver)
 
@@ -301,9 +304,10 @@ def _diffeqsolve_defaults(solver, controller):
     """The default solver and controller, as diffrax objects, for `diffeqsolve`."""
     import diffrax
 
-    from ._stepping import DEFAULT_SOLVER
+    from ._diffrax_solvers import UnrolledDopri8
 
-    solver = DEFAULT_SOLVER if solver is None else solver
+    if solver is None or isinstance(solver, Dopri8):
+        solver = UnrolledDopri8()  # the same method, as a diffrax solver
     return solver, diffrax.ConstantStepSize() if controller is None else controller
 
 

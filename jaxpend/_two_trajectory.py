@@ -24,7 +24,6 @@ Both trajectories are stepped together by the phase-time fixed-step loop
 
 import math
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -33,6 +32,7 @@ from jaxtyping import Array, Float, Int
 
 from ._memory import check_fits_in_memory
 from ._precision import resolve_dtype
+from ._runge_kutta import VectorFieldTerm
 from ._solve import batched_initial_state
 from ._status import STATUS_NONFINITE, STATUS_OK
 from ._stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD, PhaseTime, advance_one_period
@@ -88,7 +88,7 @@ def two_trajectory_lyapunov(
     d0_upper: float | None = None,
     history: bool = False,
     recentre: bool = True,
-    solver: diffrax.AbstractSolver = DEFAULT_SOLVER,
+    solver=DEFAULT_SOLVER,
     steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
     precision: str = "float64",
 ) -> TwoTrajectoryLyapunov:
@@ -178,8 +178,8 @@ def _two_trajectory(
     shape = y0.shape[1:]
     dtype = y0.dtype
     period = jnp.broadcast_to(model.drive_period, shape)
-    state_term = diffrax.ODETerm(PhaseTime(model, period))
-    pair_term = diffrax.ODETerm(PhaseTime(_Pair(model), period))
+    state_term = VectorFieldTerm(PhaseTime(model, period))
+    pair_term = VectorFieldTerm(PhaseTime(_Pair(model), period))
 
     def advance_state(j, y):
         return advance_one_period(state_term, solver, steps_per_period, y, j)

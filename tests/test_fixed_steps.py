@@ -15,7 +15,7 @@ import pytest
 import jaxpend
 from jaxpend._fixed_steps import constant_step_plan, solve_constant_steps
 from jaxpend._runge_kutta import DOPRI8, state_shaped
-from jaxpend._stepping import DEFAULT_SOLVER, DiffraxStepping
+from jaxpend._diffrax_solvers import DiffraxStepping, UnrolledDopri8
 from jaxpend.models import cast_model
 
 TOL = {"float64": 1e-13, "float32": 1e-5}
@@ -52,7 +52,7 @@ def test_plan_merges_a_last_step_shorter_than_a_millionth_of_dt():
     "solver, method",
     [
         (diffrax.Dopri8(), DOPRI8),
-        (DEFAULT_SOLVER, DiffraxStepping(DEFAULT_SOLVER)),
+        (UnrolledDopri8(), DiffraxStepping(UnrolledDopri8())),
         (diffrax.Tsit5(), DiffraxStepping(diffrax.Tsit5())),
         (diffrax.Heun(), DiffraxStepping(diffrax.Heun())),
     ],

@@ -15,12 +15,12 @@ import pytest
 
 import jaxpend
 from jaxpend._runge_kutta import DOPRI8, state_shaped
-from jaxpend._stepping import DEFAULT_SOLVER, _explicit_tableau
+from jaxpend._diffrax_solvers import UnrolledDopri8, explicit_tableau
 from jaxpend.models import cast_model
 
 
 def test_coefficients_are_diffrax_dopri8s_exactly():
-    theirs = _explicit_tableau(diffrax.Dopri8())
+    theirs = explicit_tableau(diffrax.Dopri8())
     assert DOPRI8.tableau == theirs  # tuples of floats, compared exactly
     np.testing.assert_array_equal(
         np.asarray(DOPRI8.dense_coefficients), diffrax.Dopri8.interpolation_cls.eval_coeffs
@@ -49,8 +49,9 @@ def test_step_and_dense_output_equal_diffrax_bit_for_bit(dtype):
 
     @jax.jit
     def theirs(y):
-        state = DEFAULT_SOLVER.init(term, t0, t1, y, None)
-        y1, _, info, _, _ = DEFAULT_SOLVER.step(term, t0, t1, y, None, state, made_jump=True)
+        solver = UnrolledDopri8()
+        state = solver.init(term, t0, t1, y, None)
+        y1, _, info, _, _ = solver.step(term, t0, t1, y, None, state, made_jump=True)
         interpolation = diffrax.Dopri8.interpolation_cls(t0=t0, t1=t1, **info)
         return y1, interpolation.evaluate(save), info["k"]
 
@@ -69,6 +70,6 @@ def test_simulate_default_equals_the_diffrax_solver_bit_for_bit(precision):
     model = jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.35, 1.5]))
     for kwargs in (dict(t1=30.0, n_save=23), dict(ts=3 * np.pi * np.arange(4), t1=10.0 * np.pi)):
         ours = jaxpend.simulate(model, precision=precision, **kwargs)
-        theirs = jaxpend.simulate(model, solver=DEFAULT_SOLVER, precision=precision, **kwargs)
+        theirs = jaxpend.simulate(model, solver=UnrolledDopri8(), precision=precision, **kwargs)
         assert ours.ys.dtype == np.dtype(precision)
         np.testing.assert_array_equal(ours.ys, theirs.ys)

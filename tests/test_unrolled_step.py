@@ -15,7 +15,9 @@ import pytest
 import jaxpend
 from jaxpend import _stepping
 from jaxpend._runge_kutta import explicit_rk_step
-from jaxpend._stepping import DEFAULT_SOLVER, PhaseTime, advance_one_period
+from jaxpend._diffrax_solvers import UnrolledDopri8, explicit_tableau
+from jaxpend._runge_kutta import DOPRI8
+from jaxpend._stepping import PhaseTime, advance_one_period
 from jaxpend.models import cast_model
 
 TOL = {"float64": 1e-11, "float32": 1e-4}
@@ -23,9 +25,9 @@ TOL = {"float64": 1e-11, "float32": 1e-4}
 
 def _periods(solver, model, y0, generic):
     term = diffrax.ODETerm(PhaseTime(model, model.drive_period))
-    original = _stepping._explicit_tableau
+    original = _stepping.tableau_of
     if generic:
-        _stepping._explicit_tableau = lambda solver: None
+        _stepping.tableau_of = lambda solver: None
     try:
         fn = jax.jit(
             lambda y: jax.lax.fori_loop(
@@ -34,7 +36,7 @@ def _periods(solver, model, y0, generic):
         )
         return np.asarray(fn(y0))
     finally:
-        _stepping._explicit_tableau = original
+        _stepping.tableau_of = original
 
 
 @pytest.mark.parametrize("precision", ["float64", "float32"])
@@ -51,17 +53,18 @@ def test_advance_one_period_matches_diffrax_step(solver, precision):
     np.testing.assert_allclose(fast, slow, rtol=0, atol=TOL[precision])
 
 
-def test_default_solver_in_diffeqsolve_matches_dopri8():
+def test_unrolled_dopri8_in_diffeqsolve_matches_dopri8():
     """Same error estimate (hence the same adaptive steps) and dense output (saves
-    between steps) as diffrax's Dopri8; one adaptive run checks both."""
+    between steps) as diffrax's Dopri8; one adaptive run checks both. The default
+    solver under an adaptive controller is this one."""
     model = jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.25]))
     controller = diffrax.PIDController(rtol=1e-8, atol=1e-8)
     kwargs = dict(t1=30.0, n_save=37, stepsize_controller=controller)
-    fast = jaxpend.simulate(model, solver=DEFAULT_SOLVER, **kwargs)
+    fast = jaxpend.simulate(model, **kwargs)
     slow = jaxpend.simulate(model, solver=diffrax.Dopri8(), **kwargs)
     np.testing.assert_array_equal(fast.stats["num_steps"], slow.stats["num_steps"])
     np.testing.assert_allclose(fast.ys, slow.ys, rtol=0, atol=1e-11)
-    assert isinstance(DEFAULT_SOLVER, diffrax.Dopri8)
+    assert isinstance(UnrolledDopri8(), diffrax.Dopri8)
 
 
 def test_explicit_rk_step_equals_the_solver_step_bit_for_bit():
@@ -74,11 +77,12 @@ def test_explicit_rk_step_equals_the_solver_step_bit_for_bit():
     t1 = t0 + 3 * np.pi / 32
 
     def unrolled(y):
-        tableau = _stepping._explicit_tableau(DEFAULT_SOLVER)
-        return explicit_rk_step(term.vf, tableau, t0, t1 - t0, y, None)
+        assert explicit_tableau(diffrax.Dopri8()) == DOPRI8.tableau
+        return explicit_rk_step(term.vf, DOPRI8.tableau, t0, t1 - t0, y, None)
 
     def solver_step(y):
-        state = DEFAULT_SOLVER.init(term, t0, t1, y, None)
-        return DEFAULT_SOLVER.step(term, t0, t1, y, None, state, made_jump=True)[0]
+        solver = UnrolledDopri8()
+        state = solver.init(term, t0, t1, y, None)
+        return solver.step(term, t0, t1, y, None, state, made_jump=True)[0]
 
     np.testing.assert_array_equal(jax.jit(unrolled)(y), jax.jit(solver_step)(y))
