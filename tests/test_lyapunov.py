@@ -382,8 +382,8 @@ def test_cli_map_npz_and_plot(tmp_path, capsys):
                 "300",
                 "--transient",
                 "0",
-                # The map's default is 12 steps per period, at which lambda_1 + lambda_2
-                # = -beta holds to 6e-7 (the tangent flow's own integration error); at 32
+                # The map's default is 8 steps per period, at which lambda_1 + lambda_2
+                # = -beta holds only to the tangent flow's integration error; at 32
                 # it holds to 1e-9, which this test checks.
                 "--steps-per-period",
                 "32",
