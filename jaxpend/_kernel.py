@@ -5,16 +5,20 @@ precision, runs `integrate_pass` once with everything the observables need (tang
 vectors for a Lyapunov spectrum, samples for a period), lets each observable compute its
 arrays, and sets the per-member status in one place (a member whose state became
 non-finite gets status 1 and NaN / 0 outputs; the others are untouched).
+
+Calling the kernel runs the whole pass as one program. For a long chunk the engine runs
+it in steps instead, `start`, `advance` over segments of each of the pass's `loops`, and
+`finish`, so that it can report progress between segments; the outputs are the same to
+the last bit (`_pass.py`, "Segments").
 """
 
 import dataclasses
 
-import diffrax
 import jax.numpy as jnp
 import numpy as np
 
 from ._observables import Lyapunov, Observable, PassContext
-from ._pass import integrate_pass
+from ._pass import PassCarry, PassPlan
 from ._precision import resolve_dtype
 from ._status import mask_failed, status_of
 from .models import cast_model
@@ -43,7 +47,7 @@ class SweepKernel:
     transient: int
     periods: int
     samples: int
-    solver: diffrax.AbstractSolver
+    solver: object  # DEFAULT_SOLVER or a diffrax solver
     steps_per_period: int
     precision: str = "float64"
 
@@ -117,21 +121,46 @@ class SweepKernel:
             "precision": self.precision,
         }
 
-    def __call__(self, model, y0) -> dict:
-        dtype = resolve_dtype(self.precision)
-        model = cast_model(model, dtype)
-        record = integrate_pass(
-            model,
-            jnp.asarray(y0, dtype),
+    @property
+    def plan(self) -> PassPlan:
+        """The pass every chunk runs."""
+        return PassPlan(
             angles=self.angles,
             transient=self.transient,
             periods=self.periods,
             samples=self.samples,
-            k=self.tangents,
-            renormalize_every=self.renormalize_every,
             solver=self.solver,
             steps_per_period=self.steps_per_period,
+            k=self.tangents,
+            renormalize_every=self.renormalize_every,
         )
+
+    @property
+    def loops(self) -> tuple[tuple[int, int], ...]:
+        """`(periods, cost of one)` of the transient and the window loop, in steps x
+        vector-field evaluations per step (1, +1 per tangent vector) of one member: what
+        the engine cuts into segments and weighs its progress by."""
+        plan = self.plan
+        return (
+            (plan.transient, self.steps_per_period),
+            (plan.window_loop, self.steps_per_period * (1 + plan.k)),
+        )
+
+    def start(self, model, y0) -> PassCarry:
+        """The pass's carry at t = 0 for a chunk (`y0` cast to the working precision)."""
+        return self.plan.start(model, jnp.asarray(y0, resolve_dtype(self.precision)))
+
+    def advance(self, loop: int, model, carry: PassCarry, start, stop) -> PassCarry:
+        """Periods `start` to `stop` of loop `loop` (0: the transient, 1: the window, as
+        in `loops`); the bounds may be traced, so one program serves every segment."""
+        model = cast_model(model, resolve_dtype(self.precision))
+        advance = (self.plan.advance_transient, self.plan.advance_window)[loop]
+        return advance(model, carry, start, stop)
+
+    def finish(self, model, carry: PassCarry) -> dict:
+        """`{name: (n, *trailing)}`, status included, from the carry after both loops."""
+        model = cast_model(model, resolve_dtype(self.precision))
+        record = self.plan.finish(carry)
         out = {}
         for observable in self.observables:
             out.update(observable.compute(record, self.context, model))
@@ -141,3 +170,10 @@ class SweepKernel:
         out = mask_failed(out, status)
         out["status"] = status
         return out
+
+    def __call__(self, model, y0) -> dict:
+        """The whole pass and the outputs, in one program."""
+        carry = self.start(model, y0)
+        for loop, (periods, _) in enumerate(self.loops):
+            carry = self.advance(loop, model, carry, 0, periods)
+        return self.finish(model, carry)

@@ -16,23 +16,34 @@ Memory is the same whatever the number of periods: the loops carry the state, th
 tangents and fixed-size buffers (samples, and the history only when it is asked for,
 which the caller counts in its memory check), never a series as long as the run.
 
+**Segments.** The pass is four steps, `PassPlan.start`, `advance_transient`,
+`advance_window` and `finish`, with the loops' carry (`PassCarry`) handed from one to the
+next. `integrate_pass` runs them in one program; the sweep engine may instead run each
+loop as several segments `[start, stop)` of periods, one program each, with the carry
+left on the device, to report progress within a long chunk (`_sweep.py`). The results
+are the same to the last bit: a segment runs the same loop body, whose arithmetic reads
+the period index only to place samples and renormalisations (`advance_one_period`
+ignores it), so where a loop is cut changes nothing.
+
 Angles are wrapped once per period, which changes nothing in the dynamics (a model's
 field is 2 pi-periodic in its angles, see `DrivenModel`) and keeps them where floats are
 dense: a rotating orbit winds 2 pi per period, and after 300 periods an unwrapped
 float32 angle (~2000 rad) would carry only 1e-4 rad of resolution.
 """
 
-import diffrax
+import dataclasses
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int
 
 from ._gram_schmidt import gram_schmidt, initial_tangents
+from ._runge_kutta import VectorFieldTerm
 from ._stepping import PhaseTime, advance_one_period
 from ._tangent import Tangent
 
-__all__ = ["PassRecord", "integrate_pass", "wrap_angle", "wrap_angles"]
+__all__ = ["PassCarry", "PassPlan", "PassRecord", "integrate_pass", "wrap_angle", "wrap_angles"]
 
 
 def wrap_angle(theta: Float[Array, "..."]) -> Float[Array, "..."]:
@@ -73,6 +84,154 @@ class PassRecord(eqx.Module):
     renormalisations: int = eqx.field(static=True)
 
 
+class PassCarry(eqx.Module):
+    """The loops' state between the steps of a pass, batch axes last in every array.
+
+    - `y`: (n, *batch) the state, angles wrapped.
+    - `tangents`: (k, n, *batch) or None; `log_stretch`: (k, *batch) or None.
+    - `buffers`: `samples` (ring, n, *batch), `turns` (ring, *batch) and, with history,
+      `history` (periods, k, *batch).
+    """
+
+    y: Float[Array, "n *batch"]  # noqa: F821 (jaxtyping shape)
+    tangents: Float[Array, "k n *batch"] | None  # noqa: F821 (jaxtyping shape)
+    log_stretch: Float[Array, "k *batch"] | None  # noqa: F821
+    buffers: dict
+
+
+def _period_terms(model, y, k):
+    dtype = y.dtype
+    period = jnp.broadcast_to(jnp.asarray(model.drive_period, dtype), y.shape[1:])
+    state_term = VectorFieldTerm(PhaseTime(model, period))
+    tangent_term = VectorFieldTerm(PhaseTime(Tangent(model), period)) if k else None
+    return state_term, tangent_term
+
+
+@dataclasses.dataclass(frozen=True)
+class PassPlan:
+    """The static settings of one pass and its four steps (module docstring).
+
+    Fields as `integrate_pass`'s keywords. Frozen and hashable, so that it can be a
+    static argument of a jitted step.
+    """
+
+    angles: tuple[int, ...]
+    transient: int
+    periods: int
+    samples: int
+    solver: object  # DEFAULT_SOLVER or a diffrax solver
+    steps_per_period: int
+    k: int = 0
+    renormalize_every: int = 1
+    history: bool = False
+
+    @property
+    def window_loop(self) -> int:
+        """Periods the window's loop runs: `periods`, or `periods - 1` without tangents
+        (the last period would only carry the state past the last sample)."""
+        return self.periods if self.k else self.periods - 1
+
+    @property
+    def ring(self) -> int:
+        return max(self.samples, 1)
+
+    def start(self, model, y0: Float[Array, "n *batch"]) -> PassCarry:  # noqa: F821
+        """The carry at t = 0: `y0` (in the working precision) wrapped, empty buffers."""
+        dtype = y0.dtype
+        shape = y0.shape[1:]
+        y = wrap_angles(y0, self.angles)[0]
+        buffers = {
+            "samples": jnp.zeros((self.ring, *y.shape), dtype),
+            "turns": jnp.zeros((self.ring, *shape), jnp.int32),
+        }
+        tangents = log_stretch = None
+        if self.k:
+            tangents = initial_tangents(y.shape[0], self.k, shape, dtype)
+            log_stretch = jnp.zeros((self.k, *shape), dtype)
+            if self.history:
+                buffers["history"] = jnp.zeros((self.periods, self.k, *shape), dtype)
+        return PassCarry(y=y, tangents=tangents, log_stretch=log_stretch, buffers=buffers)
+
+    def advance_transient(self, model, carry: PassCarry, start, stop) -> PassCarry:
+        """Transient periods `start` to `stop` (0 <= start <= stop <= transient) of the
+        state alone. The bounds may be traced: one compiled segment serves them all."""
+        state_term, _ = _period_terms(model, carry.y, 0)
+
+        def advance_state(j, y):
+            y = advance_one_period(state_term, self.solver, self.steps_per_period, y, j)
+            return wrap_angles(y, self.angles)[0]
+
+        y = jax.lax.fori_loop(start, stop, advance_state, carry.y)
+        return PassCarry(
+            y=y, tangents=carry.tangents, log_stretch=carry.log_stretch, buffers=carry.buffers
+        )
+
+    def advance_window(self, model, carry: PassCarry, start, stop) -> PassCarry:
+        """Window periods `start` to `stop` (0 <= start <= stop <= window_loop), recording
+        samples, turns, stretches and history. The bounds may be traced."""
+        k, ring, angles = self.k, self.ring, self.angles
+        renormalize_every, history = self.renormalize_every, self.history
+        solver, steps_per_period = self.solver, self.steps_per_period
+        first_sample = self.periods - self.samples
+        state_term, tangent_term = _period_terms(model, carry.y, k)
+
+        def one_period(j, carry):
+            y, tangents, log_stretch, buffers = carry
+            # Periods before the recorded ones write slot 0, which the first recorded
+            # period overwrites: one loop body for the whole window, compiled once.
+            slot = jnp.clip(j - first_sample, 0, ring - 1)
+            buffers = dict(buffers)
+            buffers["samples"] = jax.lax.dynamic_update_index_in_dim(buffers["samples"], y, slot, 0)
+            if k:
+                y, tangents = advance_one_period(
+                    tangent_term, solver, steps_per_period, (y, tangents), self.transient + j
+                )
+                done = j + 1
+                orthonormal, stretch = gram_schmidt(tangents)
+                if renormalize_every == 1:
+                    tangents, log_stretch = orthonormal, log_stretch + jnp.log(stretch)
+                else:
+                    now = done % renormalize_every == 0
+                    tangents = jnp.where(now, orthonormal, tangents)
+                    log_stretch = jnp.where(now, log_stretch + jnp.log(stretch), log_stretch)
+                if history:
+                    buffers["history"] = jax.lax.dynamic_update_index_in_dim(
+                        buffers["history"], log_stretch, j, 0
+                    )
+            else:
+                y = advance_one_period(state_term, solver, steps_per_period, y, self.transient + j)
+            y, turns = wrap_angles(y, angles)
+            buffers["turns"] = jax.lax.dynamic_update_index_in_dim(buffers["turns"], turns, slot, 0)
+            return y, tangents, log_stretch, buffers
+
+        loop_carry = (carry.y, carry.tangents, carry.log_stretch, carry.buffers)
+        y, tangents, log_stretch, buffers = jax.lax.fori_loop(start, stop, one_period, loop_carry)
+        return PassCarry(y=y, tangents=tangents, log_stretch=log_stretch, buffers=buffers)
+
+    def finish(self, carry: PassCarry) -> PassRecord:
+        """The record, from the carry after the whole window."""
+        samples, ring = self.samples, self.ring
+        y, buffers = carry.y, dict(carry.buffers)
+        if not self.k:
+            # The window's loop stopped at the last sample (`window_loop`): record it.
+            buffers["samples"] = jax.lax.dynamic_update_index_in_dim(
+                buffers["samples"], y, ring - 1, 0
+            )
+        finite = jnp.all(jnp.isfinite(y), axis=0) & jnp.all(
+            jnp.isfinite(buffers["samples"]), axis=(0, 1)
+        )
+        if self.k:
+            finite &= jnp.all(jnp.isfinite(carry.log_stretch), axis=0)
+        return PassRecord(
+            samples=buffers["samples"][:samples],
+            turns=buffers["turns"][: max(samples - 1, 0)],
+            log_stretch=carry.log_stretch,
+            history=buffers.get("history"),
+            finite=finite,
+            renormalisations=self.periods // self.renormalize_every,
+        )
+
+
 def integrate_pass(
     model,
     y0: Float[Array, "n *batch"],  # noqa: F821 (jaxtyping shape)
@@ -84,91 +243,27 @@ def integrate_pass(
     k: int = 0,
     renormalize_every: int = 1,
     history: bool = False,
-    solver: diffrax.AbstractSolver,
+    solver,
     steps_per_period: int,
 ) -> PassRecord:
     """The jit-able pass (see the module docstring); all counts and flags are static.
 
     `model` is a driven vector field with a `drive_period` (per member); `y0` the state at
     t = 0, already in the working precision; `samples <= periods`; `renormalize_every`
-    divides `periods`.
+    divides `periods`. The four steps of `PassPlan` in one program, each loop whole.
     """
-    dtype = y0.dtype
-    shape = y0.shape[1:]
-    period = jnp.broadcast_to(jnp.asarray(model.drive_period, dtype), shape)
-    state_term = diffrax.ODETerm(PhaseTime(model, period))
-
-    def advance_state(j, y):
-        y = advance_one_period(state_term, solver, steps_per_period, y, j)
-        return wrap_angles(y, angles)[0]
-
-    y = jax.lax.fori_loop(0, transient, advance_state, wrap_angles(y0, angles)[0])
-
-    ring = max(samples, 1)
-    first_sample = periods - samples
-    buffers = {
-        "samples": jnp.zeros((ring, *y.shape), dtype),
-        "turns": jnp.zeros((ring, *shape), jnp.int32),
-    }
-    if k:
-        tangent_term = diffrax.ODETerm(PhaseTime(Tangent(model), period))
-        tangents = initial_tangents(y.shape[0], k, shape, dtype)
-        log_stretch = jnp.zeros((k, *shape), dtype)
-        if history:
-            buffers["history"] = jnp.zeros((periods, k, *shape), dtype)
-    else:
-        tangents = log_stretch = None
-
-    def one_period(j, carry):
-        y, tangents, log_stretch, buffers = carry
-        # Periods before the recorded ones write slot 0, which the first recorded
-        # period overwrites: one loop body for the whole window, compiled once.
-        slot = jnp.clip(j - first_sample, 0, ring - 1)
-        buffers = dict(buffers)
-        buffers["samples"] = jax.lax.dynamic_update_index_in_dim(buffers["samples"], y, slot, 0)
-        if k:
-            y, tangents = advance_one_period(
-                tangent_term, solver, steps_per_period, (y, tangents), transient + j
-            )
-            done = j + 1
-            orthonormal, stretch = gram_schmidt(tangents)
-            if renormalize_every == 1:
-                tangents, log_stretch = orthonormal, log_stretch + jnp.log(stretch)
-            else:
-                now = done % renormalize_every == 0
-                tangents = jnp.where(now, orthonormal, tangents)
-                log_stretch = jnp.where(now, log_stretch + jnp.log(stretch), log_stretch)
-            if history:
-                buffers["history"] = jax.lax.dynamic_update_index_in_dim(
-                    buffers["history"], log_stretch, j, 0
-                )
-        else:
-            y = advance_one_period(state_term, solver, steps_per_period, y, transient + j)
-        y, turns = wrap_angles(y, angles)
-        buffers["turns"] = jax.lax.dynamic_update_index_in_dim(buffers["turns"], turns, slot, 0)
-        return y, tangents, log_stretch, buffers
-
-    carry = (y, tangents, log_stretch, buffers)
-    if k:
-        y, tangents, log_stretch, buffers = jax.lax.fori_loop(0, periods, one_period, carry)
-    else:
-        # Without tangents the window's last period would only carry the state past the
-        # last sample: stop at the sample instead (a sweep of transient + samples - 1
-        # periods, as a stroboscope needs).
-        y, _, _, buffers = jax.lax.fori_loop(0, periods - 1, one_period, carry)
-        buffers["samples"] = jax.lax.dynamic_update_index_in_dim(
-            buffers["samples"], y, ring - 1, 0
-        )
-    finite = jnp.all(jnp.isfinite(y), axis=0) & jnp.all(
-        jnp.isfinite(buffers["samples"]), axis=(0, 1)
+    plan = PassPlan(
+        angles=tuple(angles),
+        transient=transient,
+        periods=periods,
+        samples=samples,
+        solver=solver,
+        steps_per_period=steps_per_period,
+        k=k,
+        renormalize_every=renormalize_every,
+        history=history,
     )
-    if k:
-        finite &= jnp.all(jnp.isfinite(log_stretch), axis=0)
-    return PassRecord(
-        samples=buffers["samples"][:samples],
-        turns=buffers["turns"][: max(samples - 1, 0)],
-        log_stretch=log_stretch,
-        history=buffers.get("history"),
-        finite=finite,
-        renormalisations=periods // renormalize_every,
-    )
+    carry = plan.start(model, y0)
+    carry = plan.advance_transient(model, carry, 0, transient)
+    carry = plan.advance_window(model, carry, 0, plan.window_loop)
+    return plan.finish(carry)

@@ -25,13 +25,24 @@ chunks of a fixed size `chunk_size`:
   flight; `resume=True` loads the finished chunks and computes the rest with the
   recorded chunk size, so the result is bit-identical to an uninterrupted run on the
   same machine; a different fingerprint is refused.
-- **Progress.** A tqdm bar counts members, advanced chunk by chunk; without a TTY on
-  stderr, plain lines (at most one every 2 s, and the last); `quiet=True` for none.
+- **Progress.** A tqdm bar counts members, with tqdm's time left; without a TTY on
+  stderr, plain lines with the time left (at most one every 2 s, and the last);
+  `quiet=True` for none. A chunk guessed to be long (more than `_SEGMENTED_FROM_SECONDS`
+  at the reference machine's speed) moves the bar within itself: its pass runs as the
+  kernel's steps (`SweepKernel.start`, `advance`, `finish`) with each loop cut into
+  segments of about `_SEGMENT_SECONDS`, the carry left on the device, and the bar
+  advances by the chunk's share of the work as each segment completes. The results are
+  the same bits either way (`_pass.py`, "Segments"). A host callback inside the loop
+  would report progress too, but JAX never writes a program holding one to the
+  persistent compilation cache (docs/robustness.md, "Progress").
 
 While chunk i runs, the host writes chunk i - 1 to disk and prepares chunk i + 1
-(dispatch is asynchronous), so checkpointing costs no device time.
+(dispatch is asynchronous), so checkpointing costs no device time. Segments keep that
+pipeline: the host queues segment s + 1 before it waits for segment s, and collects the
+previous chunk once the next one's first segment is queued.
 """
 
+import collections
 import hashlib
 import json
 import math
@@ -46,6 +57,7 @@ import numpy as np
 from ._grid import Grid
 from ._io import save_npz_atomic, write_text_atomic
 from ._memory import available_device_memory, check_fits_in_memory, format_bytes
+from ._run_time import format_duration
 
 __all__ = [
     "run_sweep",
@@ -70,6 +82,24 @@ _MAX_DEFAULT_CHUNK = 16384
 # XLA's CPU loops then have no scalar remainder, whose different rounding (FMA
 # contraction) would make a member's last bits depend on its position in the chunk.
 _LANES = 8
+# The speed guessed for a chunk before any of it has run: Dopri8 trajectory-steps per
+# second on the 2-core reference CPU (benchmarks/results/scaling.md), one step of one
+# vector-field evaluation per stage; a tangent vector counts as one more evaluation.
+_REFERENCE_STEPS_PER_SECOND = 2.5e7
+# Device time each segment of a long chunk aims at: long enough that the few dispatches
+# and the wait on a small array per segment are lost in the noise, short enough for a
+# live bar. The first segment is sized from the guess above, the later ones from the
+# measured time of the segments before.
+_SEGMENT_SECONDS = 1.0
+# A chunk guessed at more than this runs in segments; a shorter one, the usual case,
+# stays one program (no extra programs to compile or load).
+_SEGMENTED_FROM_SECONDS = 4.0
+# A segment is at most this many times longer than the one before, so that one short
+# measurement (a segment that waited behind another chunk, say) cannot stall the bar.
+_SEGMENT_GROWTH = 4.0
+# Plain progress lines (no TTY): at most one every this many seconds, and the last.
+_LINE_SECONDS = 2.0
+_QUEUED = 1
 
 
 def _normalise_outputs(outputs: Mapping) -> dict:
@@ -153,18 +183,101 @@ def _apply(kernel, model, y0):
 _apply_jit = jax.jit(_apply, static_argnums=0)
 
 
+def _batch_sharding(mesh, ndim: int):
+    """Arrays with the batch last, split along it over the mesh."""
+    spec = jax.sharding.PartitionSpec(*([None] * (ndim - 1)), "batch")
+    return jax.sharding.NamedSharding(mesh, spec)
+
+
+def _batch_sharded(tree, mesh):
+    # The buffers a segment hands on are made inside `start`, from no input: pinning
+    # every carry array to the batch sharding keeps each segment's inputs sharded like
+    # the last one's outputs, so one compiled program serves them all.
+    return jax.tree_util.tree_map(
+        lambda leaf: jax.lax.with_sharding_constraint(leaf, _batch_sharding(mesh, leaf.ndim)),
+        tree,
+    )
+
+
+def _start(kernel, mesh, model, y0):
+    return _batch_sharded(kernel.start(model, y0), mesh)
+
+
+def _advance(kernel, loop, mesh, model, carry, start, stop):
+    carry = _batch_sharded(kernel.advance(loop, model, carry, start, stop), mesh)
+    # The carry is donated to the next segment before the host waits for this one, so
+    # the host waits on this small piece of the state instead.
+    return carry, carry.y[0, :1]
+
+
+def _finish(kernel, model, carry):
+    return kernel.finish(model, carry)
+
+
+# The steps of a segmented chunk; the bounds `start`, `stop` are traced, so a sweep
+# compiles each step once, whatever its segments.
+_start_jit = jax.jit(_start, static_argnums=(0, 1))
+_advance_jit = jax.jit(_advance, static_argnums=(0, 1, 2), donate_argnums=4)
+_finish_jit = jax.jit(_finish, static_argnums=0)
+
+
+def _segmentable(kernel) -> bool:
+    return all(hasattr(kernel, name) for name in ("loops", "start", "advance", "finish"))
+
+
+def _guessed_seconds(kernel, chunk: int) -> float:
+    """A chunk's time at the reference machine's speed, from the kernel's `loops`."""
+    steps = sum(periods * cost for periods, cost in kernel.loops)
+    return chunk * steps / _REFERENCE_STEPS_PER_SECOND
+
+
+class _SegmentClock:
+    """Segment lengths of about `_SEGMENT_SECONDS`, from the latest measured speed.
+
+    Work is counted in the kernel's cost units (a period of a loop costs that loop's
+    `cost`, for the whole chunk); `seconds_per_unit` starts at the reference guess.
+    """
+
+    def __init__(self, seconds_per_unit: float):
+        self.seconds_per_unit = seconds_per_unit
+        self.units = math.inf  # the last segment's work: no cap on the first
+        self.last_done = -math.inf
+
+    def periods(self, cost: int) -> int:
+        units = min(_SEGMENT_SECONDS / self.seconds_per_unit, _SEGMENT_GROWTH * self.units)
+        periods = max(1, int(units // cost))
+        self.units = periods * cost
+        return periods
+
+    def observe(self, units: int, queued_at: float) -> None:
+        """A segment of `units`, queued at `queued_at`, has just completed."""
+        now = time.perf_counter()
+        # It ran from when it was queued, or from when the one before it completed.
+        seconds = now - max(queued_at, self.last_done)
+        self.last_done = now
+        if seconds > 0:
+            self.seconds_per_unit = seconds / units
+
+
 def _chunk_file(directory: str, index: int) -> str:
     return os.path.join(directory, f"chunk-{index:06d}.npz")
 
 
 class _Progress:
-    """tqdm on a TTY, plain throttled lines otherwise, nothing when quiet."""
+    """tqdm on a TTY, plain throttled lines otherwise, nothing when quiet.
 
-    def __init__(self, total: int, n_chunks: int, desc: str, quiet: bool, initial: int = 0):
-        self.total, self.n_chunks, self.desc, self.quiet = total, n_chunks, desc, quiet
-        self.done, self.chunks = initial, 0
+    Counts points (members): `finished(n)` for a collected chunk of n, and
+    `partial(points)` for the share of the chunk in flight done so far (a fraction of its
+    members, from its completed segments), so that a long chunk moves the bar too.
+    """
+
+    def __init__(self, total: int, desc: str, quiet: bool, initial: int = 0):
+        self.total, self.desc, self.quiet = total, desc, quiet
+        self.initial = self.finished_points = initial
+        self.in_flight = 0.0
         self.start = time.perf_counter()
         self.last_line = -math.inf
+        self.first = None  # (time, points) of the first report
         self.bar = None
         if not quiet and sys.stderr.isatty():
             from tqdm.auto import tqdm
@@ -179,24 +292,43 @@ class _Progress:
                 dynamic_ncols=True,
             )
 
-    def update(self, n: int):
-        self.done += n
-        self.chunks += 1
+    @property
+    def done(self) -> float:
+        return self.finished_points + self.in_flight
+
+    def partial(self, points: float):
+        self.in_flight = points
+        self._show()
+
+    def finished(self, points: int):
+        self.finished_points += points
+        self.in_flight = 0.0
+        self._show()
+
+    def _show(self):
         if self.quiet:
             return
         if self.bar is not None:
-            self.bar.update(n)
+            self.bar.update(self.done - self.bar.n)
             return
         now = time.perf_counter()
-        if now - self.last_line >= 2.0 or self.done >= self.total:
-            self.last_line = now
-            elapsed = now - self.start
-            print(
-                f"{self.desc}: {self.done}/{self.total} points "
-                f"({100 * self.done / max(1, self.total):.0f}%), {elapsed:.1f} s",
-                file=sys.stderr,
-                flush=True,
-            )
+        if self.first is None:
+            self.first = (now, self.done)
+        last = self.finished_points >= self.total
+        if now - self.last_line < _LINE_SECONDS and not last:
+            return
+        self.last_line = now
+        line = (
+            f"{self.desc}: {self.done:.0f}/{self.total} points "
+            f"({100 * self.done / max(1, self.total):.3g}%), {now - self.start:.1f} s"
+        )
+        # The speed since the first report, which leaves out the compile before it;
+        # at the first report, the speed since the start.
+        since, done_then = self.first if now > self.first[0] else (self.start, self.initial)
+        if not last and self.done > done_then:
+            left = (now - since) * (self.total - self.done) / (self.done - done_then)
+            line += f", {format_duration(left)} left"
+        print(line, file=sys.stderr, flush=True)
 
     def close(self):
         if self.bar is not None:
@@ -378,22 +510,59 @@ def run_sweep(
                 results[name][start:stop] = data[name]
 
     mesh = jax.sharding.Mesh(np.asarray(devices), ("batch",))
+    # Segments only where someone watches the bar and a chunk is long; the decision is
+    # the same for every chunk, so a sweep compiles one set of programs.
+    clock = None
+    if not quiet and _segmentable(kernel):
+        guess = _guessed_seconds(kernel, chunk)
+        if guess > _SEGMENTED_FROM_SECONDS:
+            clock = _SegmentClock(guess / sum(p * c for p, c in kernel.loops))
 
-    def sharding(ndim):
-        return jax.sharding.NamedSharding(
-            mesh, jax.sharding.PartitionSpec(*([None] * (ndim - 1)), "batch")
-        )
-
-    def dispatch(index):
-        start, stop = index * chunk, min(n_points, (index + 1) * chunk)
+    def inputs(start, stop):
         model, y0 = grid.model_and_state(start, stop)
         model = jax.tree_util.tree_map(lambda leaf: _pad(np.asarray(leaf), chunk), model)
         y0 = _pad(y0, chunk)
         model = jax.tree_util.tree_map(
-            lambda leaf: jax.device_put(leaf, sharding(leaf.ndim)), model
+            lambda leaf: jax.device_put(leaf, _batch_sharding(mesh, leaf.ndim)), model
         )
-        y0 = jax.device_put(y0, sharding(y0.ndim))
-        return index, start, stop, _apply_jit(kernel, model, y0)
+        return model, jax.device_put(y0, _batch_sharding(mesh, y0.ndim))
+
+    def run_in_segments(model, y0, members, on_queued):
+        """Queue the chunk's steps, segment by segment, moving the bar as they complete."""
+        loops = [(loop, p, cost) for loop, (p, cost) in enumerate(kernel.loops) if p > 0]
+        total = sum(p * cost for _, p, cost in loops)
+        carry = _start_jit(kernel, mesh, model, y0)
+        queued = collections.deque()
+        done = 0
+        for loop, periods, cost in loops:
+            position = 0
+            while position < periods:
+                stop = min(periods, position + clock.periods(cost))
+                carry, marker = _advance_jit(kernel, loop, mesh, model, carry, position, stop)
+                queued.append((marker, (stop - position) * cost, time.perf_counter()))
+                position = stop
+                on_queued()
+                # One segment queued behind the one running: the device never waits
+                # for the host, and the host learns of each segment as it completes.
+                while len(queued) > _QUEUED:
+                    marker, units, queued_at = queued.popleft()
+                    marker.block_until_ready()
+                    clock.observe(units, queued_at)
+                    done += units
+                    progress.partial(members * done / total)
+        # The last segment is waited for by `collect`, with the outputs.
+        return _finish_jit(kernel, model, carry)
+
+    def dispatch(index, on_queued):
+        """Queue chunk `index`; `on_queued()` runs once its first work is queued."""
+        start, stop = index * chunk, min(n_points, (index + 1) * chunk)
+        model, y0 = inputs(start, stop)
+        if clock is None:
+            out = _apply_jit(kernel, model, y0)
+            on_queued()
+        else:
+            out = run_in_segments(model, y0, stop - start, on_queued)
+        return index, start, stop, out
 
     def collect(pending):
         index, start, stop, out = pending
@@ -421,22 +590,24 @@ def run_sweep(
     # Progress counts this process's share of the grid.
     progress = _Progress(
         sum(size(i) for i in mine),
-        len(mine),
         desc,
         quiet,
         initial=sum(size(i) for i in mine if i in finished),
     )
+    pending = []
+
+    def collect_pending():
+        # The device computes the chunk just queued while the host copies, checkpoints
+        # and builds the next inputs.
+        while pending:
+            progress.finished(collect(pending.pop()))
+
     try:
-        pending = None
         for index in todo:
-            # Dispatch the next chunk before collecting the previous one: the device
-            # computes while the host copies, checkpoints and builds inputs.
-            current = dispatch(index)
-            if pending is not None:
-                progress.update(collect(pending))
-            pending = current
-        if pending is not None:
-            progress.update(collect(pending))
+            current = dispatch(index, collect_pending)
+            collect_pending()
+            pending.append(current)
+        collect_pending()
     finally:
         progress.close()
 

@@ -14,9 +14,8 @@ import pytest
 
 import jaxpend
 from jaxpend import _stepping
-from jaxpend._runge_kutta import explicit_rk_step
 from jaxpend._diffrax_solvers import UnrolledDopri8, explicit_tableau
-from jaxpend._runge_kutta import DOPRI8
+from jaxpend._runge_kutta import DOPRI8, explicit_rk_step
 from jaxpend._stepping import PhaseTime, advance_one_period
 from jaxpend.models import cast_model
 
