@@ -131,8 +131,17 @@ class Grid:
         return self.axes[name][index[axis]]
 
     def model_and_state(self, start: int = 0, stop: int | None = None):
-        """The model (1-D parameters) and initial state (n, m) for flat points start..stop."""
-        fields = {name: self.flat_values(name, start, stop) for name in self.parameters}
+        """The model and initial state (n, m) for flat points start..stop.
+
+        The model's axis parameters are 1-D (one value per point); its fixed ones are
+        0-d, shared by the batch, so that the vector field computes what depends only
+        on them (the drive term, when the drive is fixed) once per stage rather than
+        once per member: the same arithmetic, so the same bits (tests/test_grid.py).
+        """
+        fields = {
+            name: self.flat_values(name, start, stop) if name in self.axes else self.fixed[name]
+            for name in self.parameters
+        }
         model = type(self.model)(**fields)
         y0 = np.stack([self.flat_values(name, start, stop) for name in self.state])
         return model, y0

@@ -189,6 +189,11 @@ def _batch_sharding(mesh, ndim: int):
     return jax.sharding.NamedSharding(mesh, spec)
 
 
+def _replicated(mesh):
+    """Arrays held whole by every device of the mesh."""
+    return jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec())
+
+
 def _batch_sharded(tree, mesh):
     # The buffers a segment hands on are made inside `start`, from no input: pinning
     # every carry array to the batch sharding keeps each segment's inputs sharded like
@@ -520,12 +525,17 @@ def run_sweep(
 
     def inputs(start, stop):
         model, y0 = grid.model_and_state(start, stop)
-        model = jax.tree_util.tree_map(lambda leaf: _pad(np.asarray(leaf), chunk), model)
-        y0 = _pad(y0, chunk)
+        # Axis parameters are split over the devices with the batch; fixed ones (0-d)
+        # go to every device.
         model = jax.tree_util.tree_map(
-            lambda leaf: jax.device_put(leaf, _batch_sharding(mesh, leaf.ndim)), model
+            lambda leaf: (
+                jax.device_put(_pad(np.asarray(leaf), chunk), _batch_sharding(mesh, leaf.ndim))
+                if np.ndim(leaf)
+                else jax.device_put(leaf, _replicated(mesh))
+            ),
+            model,
         )
-        return model, jax.device_put(y0, _batch_sharding(mesh, y0.ndim))
+        return model, jax.device_put(_pad(y0, chunk), _batch_sharding(mesh, y0.ndim))
 
     def run_in_segments(model, y0, members, on_queued):
         """Queue the chunk's steps, segment by segment, moving the bar as they complete."""

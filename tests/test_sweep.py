@@ -282,3 +282,30 @@ def test_killed_sweep_resumes_bit_for_bit(tmp_path, capsys):
         assert sorted(a.files) == sorted(b.files)
         for key in a.files:
             np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+def test_fixed_parameters_are_shared_by_the_batch_and_change_no_bit(monkeypatch):
+    """`Grid.model_and_state` gives an axis parameter per point and a fixed one once
+    (0-d), so the drive term of a fixed drive is computed once per stage; the
+    arithmetic per member is the same, so the sweep's bits are those of a model with
+    every parameter given per point."""
+    import jaxpend
+
+    grid = Grid({"A": np.linspace(1.3, 1.5, 6)}, {"omega": 0.7})
+    model, y0 = grid.model_and_state()
+    assert np.ndim(model.A) == 1 and np.ndim(model.omega) == 0 and np.ndim(model.beta) == 0
+    assert y0.shape == (2, 6)
+
+    def per_point(self, start=0, stop=None):
+        fields = {name: self.flat_values(name, start, stop) for name in self.parameters}
+        y0 = np.stack([self.flat_values(name, start, stop) for name in self.state])
+        return type(self.model)(**fields), y0
+
+    settings = dict(A=np.linspace(1.40, 1.48, 6), transient=40, samples=8, lyapunov=True)
+    shared = jaxpend.bifurcation(**settings)
+    monkeypatch.setattr(Grid, "model_and_state", per_point)
+    assert np.ndim(Grid({"A": np.ones(2)}).model_and_state()[0].omega) == 1
+    each = jaxpend.bifurcation(**settings)
+    assert shared.data.keys() == each.data.keys() and "lambda_max" in shared.data
+    for name in shared.data:
+        assert np.array_equal(shared.data[name], each.data[name], equal_nan=True), name

@@ -49,13 +49,25 @@ __all__ = [
 
 
 def as_parameter(value: ArrayLike) -> Array:
-    """A parameter as a floating-point array (the converter of every model field)."""
-    try:
-        array = jnp.asarray(value)
-    except TypeError:
-        raise ValueError(
-            f"a model parameter must be a number or an array of numbers, got {value!r}"
-        ) from None
+    """A parameter as a floating-point array (the converter of every model field).
+
+    A JAX array (or, inside `jit`, a tracer) is kept as it is; any other value becomes
+    a numpy array, on the host: a model is built before anything is traced, and an
+    eager `jnp.asarray` would be a small XLA program of its own per field (traced,
+    lowered and loaded on every process start). `jit` takes numpy leaves as it takes
+    JAX arrays.
+    """
+    if isinstance(value, jax.Array):
+        array = value
+    else:
+        try:
+            array = np.asarray(value)
+            if array.dtype.kind not in "biufc":
+                raise TypeError(array.dtype)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"a model parameter must be a number or an array of numbers, got {value!r}"
+            ) from None
     if not jnp.issubdtype(array.dtype, jnp.floating):
         array = array.astype(float)
     return array
