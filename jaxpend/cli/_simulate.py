@@ -86,7 +86,7 @@ def run(args) -> int:
         "held twice while it is computed",
         advice="use fewer points or a smaller --n-save",
     )
-    from .._io import save_npz_atomic
+    from .._io import Blocks, save_npz_atomic
     from .._solve import simulate
     from .._status import STATUS_OK
     from .._sweep_result import describe_failures
@@ -111,11 +111,11 @@ def run(args) -> int:
         precision=args.precision,
     )
     shape = grid.shape
-    ys = np.asarray(sol.ys).reshape(*shape, args.n_save, n)
     status = np.asarray(sol.status).reshape(shape)
     arrays = {
         "ts": np.asarray(sol.ts),
-        "ys": ys,
+        # Written from the devices' buffers as they are (no joined copy on the host).
+        "ys": Blocks.of(sol.ys, (*shape, args.n_save, n)),
         "status": status,
         "precision": np.asarray(args.precision),
     }
@@ -135,9 +135,9 @@ def run(args) -> int:
                 "failed": failed,
                 "axes": {k: v.tolist() for k, v in grid.axes.items()},
                 "fixed": grid.fixed,
-                "final_state": ys[..., -1, :].reshape(-1, n)[:100].tolist(),
+                "final_state": np.asarray(sol.ys[:100, -1, :]).tolist(),
             }
         )
     else:
-        print(f"wrote {args.out}: ys {ys.shape}, {args.precision}")
+        print(f"wrote {args.out}: ys {arrays['ys'].shape}, {args.precision}")
     return 0
