@@ -50,12 +50,19 @@ def _in_tree(tree):
     return dict(env=dict(os.environ, PYTHONPATH=tree), cwd=tree)
 
 
-def _process_seconds(command, tree, repeats):
+def _process_seconds(command, expected, tree, repeats):
+    """Median wall time of `repeats` fresh processes; each must exit with `expected`
+    (a failed run is often the fastest, and must never be timed as a result)."""
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
-        subprocess.run(command, capture_output=True, timeout=600, **_in_tree(tree))
+        done = subprocess.run(command, capture_output=True, timeout=600, **_in_tree(tree))
         times.append(time.perf_counter() - start)
+        if done.returncode != expected:
+            raise SystemExit(
+                f"{' '.join(command[2:])} exited {done.returncode}, not {expected}: "
+                f"{done.stderr.decode(errors='replace').strip()[-500:]}"
+            )
     return statistics.median(times), times
 
 
@@ -73,28 +80,25 @@ def main():
     rows = {}
     out = os.path.join(tempfile.mkdtemp(), "s.npz")
     simulate = [*jaxpend, "simulate", "--A", f"1.3:1.4:{args.n}", "--n-save", "201", "--out", out]
-    commands = {
-        "jaxpend --help": [*jaxpend, "--help"],
-        "bifurcation --model duffing --help": [
-            *jaxpend,
-            "bifurcation",
-            "--model",
-            "duffing",
-            "--help",
-        ],
-        "argument error (exit 2)": [*jaxpend, "bifurcation", "--A", "1.3"],
-        f"simulate N={args.n}, warm cache": simulate,
+    commands = {  # label: (command, its exit status)
+        "jaxpend --help": ([*jaxpend, "--help"], 0),
+        "bifurcation --model duffing --help": (
+            [*jaxpend, "bifurcation", "--model", "duffing", "--help"],
+            0,
+        ),
+        "argument error (exit 2)": ([*jaxpend, "bifurcation", "--A", "1.3"], 2),
+        f"simulate N={args.n}, warm cache": (simulate, 0),
     }
+    errors = {}
     for name, tree in trees.items():
-        subprocess.run(
-            simulate, capture_output=True, timeout=600, **_in_tree(tree)
-        )  # fills the compile cache
-        for label, command in commands.items():
-            rows[f"{name}: {label}"] = _process_seconds(command, tree, args.repeats)
-    data = np.load(out)
-    A = data["A"]
-    check = np.linspace(0, args.n - 1, 6).round().astype(int)
-    jax_error = max(np.max(np.abs(data["ys"][i, -1] - _reference(A[i]))) for i in check)
+        # One run first fills the caches.
+        _process_seconds(simulate, 0, tree, 1)
+        for label, (command, expected) in commands.items():
+            rows[f"{name}: {label}"] = _process_seconds(command, expected, tree, args.repeats)
+        with np.load(out) as data:  # the last timed run's result
+            A, ys = data["A"], data["ys"]
+        check = np.linspace(0, args.n - 1, 6).round().astype(int)
+        errors[name] = max(np.max(np.abs(ys[i, -1] - _reference(A[i]))) for i in check)
     subset = A[np.linspace(0, args.n - 1, args.subset).round().astype(int)]
     grid = np.linspace(0, 200, 20000)
     start = time.perf_counter()
@@ -114,7 +118,7 @@ def main():
     for name in trees:
         whole = rows[f"{name}: simulate N={args.n}, warm cache"][0]
         print(
-            f"{name}: whole-process simulate {whole:.2f} s (error {jax_error:.1e}): "
+            f"{name}: whole-process simulate {whole:.2f} s (error {errors[name]:.1e}): "
             f"{odeint_total / whole:.0f}x odeint"
         )
     print(json.dumps({k: v[1] for k, v in rows.items()} | {"odeint_per_s": per}))

@@ -1,0 +1,319 @@
+"""Compiled programs kept on disk, so that a process start neither traces nor lowers.
+
+JAX's persistent compilation cache (`_compile_cache.py`) saves XLA's compilation, but
+an entry is found by the lowered program itself: every process still traces the
+function to a jaxpr and lowers it to MLIR before it can look. For a short command that
+is a large share of the run (`benchmarks/README.md`, "start-up"). This cache keys a
+compiled program by what it is *built from* instead, so that a hit loads the
+executable without tracing anything.
+
+What the key holds, so that a stored program is only ever used for the very program
+it is:
+
+- the function (module and name) and a digest of every source file of jaxpend (the
+  function, the models and the solvers it traces are all jaxpend's code);
+- the versions of Python, jax, jaxlib, equinox and numpy; the backend (platform,
+  its version, the devices' kinds and ids, the process's index and count) and, on a
+  CPU, the processor's instruction-set flags (the executable is machine code for it);
+- JAX's whole configuration and the environment variables that steer JAX, XLA and
+  equinox;
+- the arguments' structure (a model's class and fields), the shape and dtype of each
+  array argument, and the value of every other argument.
+
+Only calls it can key completely are cached: every array argument a numpy array (a
+JAX array could be committed to some device or sharding), every class in the
+arguments jaxpend's own (a user's model is code outside the digest), every other value
+a number, string, dtype, sharding, None or one of jaxpend's value-hashable solvers.
+Anything else runs through the caller's `jit` as before. A stored program is the same
+XLA program `jit` compiles, so results are the same bits (tests/test_program_cache.py).
+
+The directory is `programs/` inside the compilation cache's, and the cache is on only
+where that one is (the command line, `_compile_cache.enable_compile_cache`). An entry
+is a pickle holding an XLA executable: whoever can write to the user's cache directory
+could run code as the user through either, as with JAX's own cache. Entries are
+written atomically; an unreadable one is removed and compiled again; the oldest are
+removed beyond `_MAX_ENTRIES`.
+"""
+
+import dataclasses
+import hashlib
+import logging
+import os
+import pickle
+import platform
+import sys
+
+import numpy as np
+
+__all__ = ["call", "enable", "program_directory"]
+
+_log = logging.getLogger(__name__)
+
+_FORMAT = 1  # bump when the key or the entry's layout changes
+_MAX_ENTRIES = 64
+_STEERING_PREFIXES = ("JAX_", "XLA_", "EQX_", "TF_CPP_")
+_PLAIN = (type(None), bool, int, float, str, np.dtype)
+
+_directory: str | None = None
+_loaded: dict = {}  # key -> compiled program, for calls after the first in a process
+_source_digest: str | None = None
+
+
+def enable(directory: str | None) -> None:
+    """Keep programs in `directory` (None: off)."""
+    global _directory
+    _directory = directory
+
+
+def program_directory() -> str | None:
+    """Where programs are kept, or None when the cache is off."""
+    return _directory
+
+
+def call(function, args: tuple, jitted):
+    """`jitted(*args)`, where `jitted` is `function` under `jit`, but from a stored
+    program when the call can be keyed (see the module docstring): loaded when stored,
+    else compiled, stored and run.
+    """
+    if _directory is None:
+        return jitted(*args)
+    import equinox as eqx
+    import jax
+
+    dynamic, static = eqx.partition(args, eqx.is_array)
+    leaves, treedef = jax.tree_util.tree_flatten(dynamic)
+    key = _key(function, leaves, treedef, static)
+    if key is None:
+        return jitted(*args)
+    program = _loaded.get(key) or _load(key)
+    if program is not None:
+        try:
+            outputs = program(leaves)
+        except Exception as error:  # noqa: BLE001 (a stored program that fails is dropped)
+            _log.debug("program cache: stored program %s failed (%s)", key, error)
+            _loaded.pop(key, None)
+            _remove(_path(key))
+            return jitted(*args)
+        _loaded[key] = program
+        return outputs
+
+    def stored_program(leaves):
+        return function(*eqx.combine(jax.tree_util.tree_unflatten(treedef, leaves), static))
+
+    program = _compile_fresh(jax.jit(stored_program), leaves)
+    if program is not None:
+        _store(key, program)
+        _loaded[key] = program
+        return program(leaves)
+    return jitted(*args)
+
+
+def _compile_fresh(jitted, leaves):
+    """`jitted` compiled by XLA for `leaves`, or None where JAX's persistent cache
+    answered instead.
+
+    An executable that JAX loaded from its own cache cannot be serialized again (with
+    jax 0.10 on a CPU it loads, then fails at its first run: "Function ... not found"),
+    so the program stored here must come from XLA itself. JAX is kept from writing
+    these programs to its cache (it would only hold them twice), and a hit on an entry
+    written before is reported by JAX's monitoring events.
+    """
+    import jax
+
+    hits = _persistent_cache_hits()
+    before = hits[0]
+    setting = "jax_persistent_cache_min_compile_time_secs"
+    saved = getattr(jax.config, setting)
+    jax.config.update(setting, float("inf"))
+    try:
+        program = jitted.lower(leaves).compile()
+    finally:
+        jax.config.update(setting, saved)
+    return program if hits[0] == before else None
+
+
+_hits: list | None = None
+
+
+def _persistent_cache_hits() -> list:
+    """[the number of hits on JAX's persistent cache in this process so far]."""
+    global _hits
+    if _hits is None:
+        import jax.monitoring
+
+        _hits = [0]
+
+        def on_event(event, **kwargs):
+            if event == "/jax/compilation_cache/cache_hits":
+                _hits[0] += 1
+
+        jax.monitoring.register_event_listener(on_event)
+    return _hits
+
+
+def _remove(path: str) -> None:
+    try:
+        os.remove(path)
+    except OSError:
+        pass
+
+
+def _key(function, leaves, treedef, static) -> str | None:
+    """The digest naming the program, or None when the call cannot be keyed."""
+    import jax
+
+    if not all(isinstance(leaf, np.ndarray) for leaf in leaves):
+        return None
+    if not all(_own_class(cls) for cls in _node_classes(treedef)):
+        return None
+    statics = [_static_value(value) for value in jax.tree_util.tree_leaves(static)]
+    if any(value is None for value in statics):
+        return None
+    parts = [
+        _FORMAT,
+        f"{function.__module__}.{function.__qualname__}",
+        _sources(),
+        _environment(),
+        repr(treedef),
+        repr(jax.tree_util.tree_structure(static)),
+        statics,
+        [(leaf.shape, leaf.dtype.str) for leaf in leaves],
+    ]
+    return hashlib.sha256(repr(parts).encode()).hexdigest()
+
+
+def _node_classes(treedef):
+    data = treedef.node_data()
+    if data is not None:
+        yield data[0]
+    for child in treedef.children():
+        yield from _node_classes(child)
+
+
+def _own_class(cls) -> bool:
+    return cls in (tuple, list, dict, type(None)) or cls.__module__.split(".")[0] == "jaxpend"
+
+
+def _static_value(value):
+    """A complete description of a static argument, or None where there is none."""
+    import jax
+
+    if isinstance(value, _PLAIN):
+        return (type(value).__name__, repr(value))
+    if isinstance(value, jax.sharding.NamedSharding):
+        mesh = value.mesh
+        devices = [device.id for device in np.asarray(mesh.devices).reshape(-1)]
+        return ("NamedSharding", mesh.shape_tuple, devices, repr(value.spec), value.memory_kind)
+    cls = type(value)
+    if dataclasses.is_dataclass(value) and _own_class(cls) and cls.__hash__ is not None:
+        return (f"{cls.__module__}.{cls.__qualname__}", repr(value))
+    return None
+
+
+def _sources() -> str:
+    """A digest of every source file of the package (read once per process)."""
+    global _source_digest
+    if _source_digest is None:
+        root = os.path.dirname(os.path.abspath(__file__))
+        digest = hashlib.sha256()
+        for directory, subdirectories, files in sorted(os.walk(root)):
+            subdirectories.sort()
+            for name in sorted(files):
+                if name.endswith(".py"):
+                    path = os.path.join(directory, name)
+                    digest.update(os.path.relpath(path, root).encode() + b"\0")
+                    with open(path, "rb") as file:
+                        digest.update(file.read())
+        _source_digest = digest.hexdigest()
+    return _source_digest
+
+
+def _environment() -> list:
+    import equinox
+    import jax
+    import jaxlib
+
+    backend = jax.devices()[0].client
+    return [
+        sys.version,
+        jax.__version__,
+        jaxlib.__version__,
+        equinox.__version__,
+        np.__version__,
+        backend.platform,
+        backend.platform_version,
+        [(device.id, device.device_kind) for device in jax.devices()],
+        jax.process_index(),
+        jax.process_count(),
+        platform.machine(),
+        _cpu_flags() if backend.platform == "cpu" else "",
+        sorted((name, repr(value)) for name, value in jax.config.values.items()),
+        sorted(
+            (name, value)
+            for name, value in os.environ.items()
+            if name.startswith(_STEERING_PREFIXES)
+        ),
+    ]
+
+
+def _cpu_flags() -> str:
+    try:
+        with open("/proc/cpuinfo") as file:
+            for line in file:
+                if line.startswith(("flags", "Features")):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
+def _path(key: str) -> str:
+    return os.path.join(_directory, f"{key}.program")
+
+
+def _load(key: str):
+    from jax.experimental import serialize_executable
+
+    path = _path(key)
+    try:
+        with open(path, "rb") as file:
+            payload, in_tree, out_tree = pickle.load(file)
+        program = serialize_executable.deserialize_and_load(payload, in_tree, out_tree)
+    except FileNotFoundError:
+        return None
+    except Exception as error:  # noqa: BLE001 (any unreadable entry is compiled again)
+        _log.debug("program cache: %s unreadable (%s); compiling again", path, error)
+        _remove(path)
+        return None
+    try:
+        os.utime(path)  # recently used: kept longest
+    except OSError:
+        pass
+    return program
+
+
+def _store(key: str, program) -> None:
+    from jax.experimental import serialize_executable
+
+    from ._io import write_bytes_atomic
+
+    try:
+        entry = pickle.dumps(serialize_executable.serialize(program))
+        os.makedirs(_directory, exist_ok=True)
+        write_bytes_atomic(_path(key), entry)
+        _evict()
+    except Exception as error:  # noqa: BLE001 (a cache that cannot write is only slower)
+        _log.debug("program cache: could not store %s (%s)", key, error)
+
+
+def _evict() -> None:
+    entries = [
+        os.path.join(_directory, name)
+        for name in os.listdir(_directory)
+        if name.endswith(".program")
+    ]
+    if len(entries) <= _MAX_ENTRIES:
+        return
+    entries.sort(key=os.path.getmtime)
+    for path in entries[: len(entries) - _MAX_ENTRIES]:
+        _remove(path)

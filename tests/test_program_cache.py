@@ -1,0 +1,143 @@
+"""The program cache (`_program_cache.py`): a stored program is the program `jit`
+compiles (the same bits), is found again without tracing, and is used only for the
+very call it was built from."""
+
+import json
+import os
+import subprocess
+import sys
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxpend import _program_cache, simulate
+from jaxpend.models import DampedDrivenPendulum, Duffing, as_parameter
+
+
+@pytest.fixture
+def programs(tmp_path):
+    """The program cache on, in a directory of its own, with nothing loaded."""
+    directory = tmp_path / "programs"
+    _program_cache.enable(str(directory))
+    _program_cache._loaded.clear()
+    yield directory
+    _program_cache.enable(None)
+    _program_cache._loaded.clear()
+
+
+def _entries(directory):
+    return sorted(p.name for p in directory.glob("*.program")) if directory.exists() else []
+
+
+def _run(model, **keywords):
+    return np.asarray(simulate(model, t1=30.0, n_save=7, **keywords).ys)
+
+
+def test_a_stored_program_gives_the_bits_of_jit(programs):
+    model = DampedDrivenPendulum(A=np.linspace(1.3, 1.5, 5))
+    _program_cache.enable(None)
+    plain = _run(model)
+    _program_cache.enable(str(programs))
+    stored = _run(model)  # compiled and stored
+    assert len(_entries(programs)) == 1
+    _program_cache._loaded.clear()
+    loaded = _run(model)  # read back from the file
+    assert np.array_equal(plain, stored) and np.array_equal(plain, loaded)
+
+
+def test_each_different_call_has_its_own_program(programs):
+    model = DampedDrivenPendulum(A=np.linspace(1.3, 1.5, 5))
+    _run(model)
+    _run(model)  # the same call: no new entry
+    assert len(_entries(programs)) == 1
+    _run(model, precision="float32")  # another dtype
+    _run(DampedDrivenPendulum(A=np.linspace(1.3, 1.5, 6)))  # another shape
+    _run(Duffing(gamma=np.linspace(0.2, 0.4, 5)))  # another model
+    assert len(_entries(programs)) == 4
+    # The same shapes with other values reuse the program (values, the step and the
+    # step count are arguments of the program).
+    other_values = DampedDrivenPendulum(A=np.linspace(1.0, 1.2, 5))
+    others = [_run(other_values), _run(other_values, steps_per_period=16)]
+    assert len(_entries(programs)) == 4
+    _program_cache.enable(None)
+    assert np.array_equal(others[0], _run(other_values))
+    assert np.array_equal(others[1], _run(other_values, steps_per_period=16))
+
+
+class _UsersPendulum(DampedDrivenPendulum):
+    """A user's model: its code is outside jaxpend, so outside the key."""
+
+    extra: jnp.ndarray = eqx.field(default=0.0, converter=as_parameter)
+
+
+def test_calls_it_cannot_key_are_not_cached(programs):
+    _run(_UsersPendulum(A=np.linspace(1.3, 1.5, 5)))  # a class from outside jaxpend
+    _run(DampedDrivenPendulum(A=jnp.linspace(1.3, 1.5, 5)))  # a JAX array argument
+    assert _entries(programs) == []
+
+
+def test_an_unreadable_entry_is_compiled_again(programs):
+    model = DampedDrivenPendulum(A=np.linspace(1.3, 1.5, 5))
+    expected = _run(model)
+    (entry,) = programs.glob("*.program")
+    entry.write_bytes(entry.read_bytes()[:1000])  # truncated
+    _program_cache._loaded.clear()
+    assert np.array_equal(_run(model), expected)
+    assert entry.stat().st_size > 1000  # stored again, whole
+
+
+def test_the_key_follows_the_environment(programs, monkeypatch):
+    """XLA's flags and JAX's configuration are part of the key: a program compiled
+    under other settings is never taken for this one."""
+    leaves, treedef = jax.tree_util.tree_flatten((np.zeros(3),))
+    static = (None,)
+
+    def key():
+        return _program_cache._key(test_the_key_follows_the_environment, leaves, treedef, static)
+
+    first = key()
+    assert first == key()
+    monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_enable_fast_math=true")
+    assert key() != first
+    monkeypatch.delenv("XLA_FLAGS")
+    with jax.default_matmul_precision("float32"):
+        assert key() != first
+    assert key() == first
+
+
+_CLI = """
+import json, sys
+from jaxpend._compile_cache import compile_counter
+counts = compile_counter()
+from jaxpend.cli import main
+code = main()
+print(json.dumps(dict(counts, code=code)))
+"""
+
+
+def test_a_second_command_traces_nothing(tmp_path):
+    """Two `jaxpend simulate` processes sharing a cache: the second loads its program
+    (no tracing, lowering or compiling) and writes the same bytes as the first and as
+    a run with every cache off."""
+    runs = []
+    for index, cache in enumerate(("shared", "shared", "off")):
+        out = tmp_path / f"s{index}.npz"
+        env = dict(os.environ, JAXPEND_CACHE_DIR=str(tmp_path / cache) if cache != "off" else "off")
+        argv = ["simulate", "--A", "1.3:1.4:6", "--t1", "20", "--n-save", "9", "--out", str(out)]
+        done = subprocess.run(
+            [sys.executable, "-c", _CLI, *argv],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=300,
+        )
+        assert done.returncode == 0, done.stderr
+        runs.append((json.loads(done.stdout.strip().splitlines()[-1]), out.read_bytes()))
+    (first, bytes_first), (second, bytes_second), (_, bytes_off) = runs
+    # One program: the integration (building the model and grid runs none of its own).
+    assert first["programs"] == 1 and first["trace_s"] > 0
+    assert second["programs"] == 0 and second["trace_s"] == 0 and second["lower_s"] == 0
+    assert bytes_first == bytes_second == bytes_off
