@@ -9,8 +9,8 @@ Measured as a user runs it, each a fresh process, median of `--repeats`:
   32 steps per drive period) with a warm compile cache (one run first fills it), its
   error at t = 200 against scipy DOP853 (rtol 1e-13) on 6 members;
 - scipy odeint as the paper calls it (t = linspace(0, 200, 20000)) on `--subset`
-  trajectories, per trajectory and scaled to N, with its error the same way, in the
-  same run.
+  trajectories, `--repeats` times, median per trajectory, scaled to N, with its error
+  the same way, in the same run.
 
 `--base DIR` runs the jaxpend rows with another source tree too (before/after).
 Run: `.venv/bin/python benchmarks/startup.py [--n 20000] [--repeats 5] [--base DIR]`.
@@ -91,6 +91,11 @@ def main():
     }
     errors = {}
     for name, tree in trees.items():
+        # Each tree's sources as bytecode, as a user's Python keeps them after a first
+        # run: this machine sets PYTHONDONTWRITEBYTECODE=1, under which every process
+        # would compile jaxpend's modules again (about 20 ms).
+        package = os.path.join(tree or _REPOSITORY, "jaxpend")
+        subprocess.run([sys.executable, "-m", "compileall", "-q", package], check=True)
         # One run first fills the caches.
         _process_seconds(simulate, 0, tree, 1)
         for label, (command, expected) in commands.items():
@@ -101,11 +106,17 @@ def main():
         errors[name] = max(np.max(np.abs(ys[i, -1] - _reference(A[i]))) for i in check)
     subset = A[np.linspace(0, args.n - 1, args.subset).round().astype(int)]
     grid = np.linspace(0, 200, 20000)
-    start = time.perf_counter()
-    finals = [
-        odeint(lambda y, t, a: _rhs(t, y, a), [0.5, 0.0], grid, args=(a,))[-1] for a in subset
-    ]
-    per = (time.perf_counter() - start) / len(subset)
+    # The subset `--repeats` times, median per trajectory: a single pass of a fraction
+    # of a second moves with the machine's load as much as the jaxpend rows do.
+    passes = []
+    for _ in range(args.repeats):
+        start = time.perf_counter()
+        finals = [
+            odeint(lambda y, t, a: _rhs(t, y, a), [0.5, 0.0], grid, args=(a,))[-1]
+            for a in subset
+        ]
+        passes.append((time.perf_counter() - start) / len(subset))
+    per = statistics.median(passes)
     od_error = max(np.max(np.abs(f - _reference(a))) for f, a in zip(finals, subset))
     odeint_total = per * args.n
     print(f"{'what':<52} {'median, s':>10}")
@@ -121,7 +132,7 @@ def main():
             f"{name}: whole-process simulate {whole:.2f} s (error {errors[name]:.1e}): "
             f"{odeint_total / whole:.0f}x odeint"
         )
-    print(json.dumps({k: v[1] for k, v in rows.items()} | {"odeint_per_s": per}))
+    print(json.dumps({k: v[1] for k, v in rows.items()} | {"odeint_per_s": passes}))
 
 
 if __name__ == "__main__":

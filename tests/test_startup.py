@@ -119,3 +119,23 @@ def test_the_command_exits_quickly_with_its_output_and_files_complete(tmp_path):
         subprocess.run([sys.executable, "-m", "jaxpend", "--help"], capture_output=True).returncode
         == 0
     )
+
+
+def test_a_reader_that_goes_away_ends_the_command_silently(tmp_path):
+    """`jaxpend simulate ... --json | head -c 10`: the file is written, and the closed
+    pipe is no error to report (exit 141, as SIGPIPE would end a tool; no message)."""
+    out = tmp_path / "s.npz"
+    # 3000 members: the JSON (their A values) is larger than a pipe holds, so the
+    # command is still writing when the reader leaves.
+    command = [sys.executable, "-m", "jaxpend", "simulate", "--A", "1.3:1.4:3000", "--t1", "5"]
+    reader = subprocess.Popen(
+        [*command, "--n-save", "4", "--out", str(out), "--json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    reader.stdout.read(10)
+    reader.stdout.close()  # the reader goes away before the JSON is all written
+    assert reader.wait(timeout=120) == 141
+    assert reader.stderr.read() == b""
+    with np.load(out) as data:
+        assert data["ys"].shape == (3000, 4, 2)

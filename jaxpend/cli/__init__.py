@@ -126,7 +126,8 @@ def _refuse_other_models_flags(parser, argv, extras, model_name) -> None:
 def main(argv=None) -> int:
     """Run one command line; never a traceback (unless JAXPEND_DEBUG=1): every failure
     is one line on stderr and an exit status, 2 for bad input, 1 for a failed
-    computation or environment, 130 when interrupted (`_failures.py`)."""
+    computation or environment, 130 when interrupted (`_failures.py`); a reader of the
+    output that has gone (`| head`) ends it silently with 141, as SIGPIPE would."""
     args = None
     try:
         words = sys.argv[1:] if argv is None else list(argv)

@@ -133,6 +133,11 @@ def _describe(error: BaseException, args) -> tuple[int, str]:
 def report_failure(command: str | None, error: BaseException, args=None) -> int:
     """Print the one line for `error` (and, with JAXPEND_DEBUG=1, the traceback first);
     return the exit status."""
+    if isinstance(error, BrokenPipeError):
+        # Whoever read the output has gone (`jaxpend simulate --json | head`): the
+        # command's files are written, and there is no one left to tell. Exit as a
+        # tool stopped by SIGPIPE does, silently, with 128 + 13.
+        return 141
     status, message = _describe(error, args)
     if debug_enabled():
         traceback.print_exception(error, file=sys.stderr)
