@@ -9,8 +9,10 @@ Measured as a user runs it, each a fresh process, median of `--repeats`:
   32 steps per drive period) with a warm compile cache (one run first fills it), its
   error at t = 200 against scipy DOP853 (rtol 1e-13) on 6 members;
 - scipy odeint as the paper calls it (t = linspace(0, 200, 20000)) on `--subset`
-  trajectories, `--repeats` times, median per trajectory, scaled to N, with its error
-  the same way, in the same run.
+  trajectories, one pass after each round of timed simulate processes (the same load
+  on both), median per trajectory, scaled to N, with its error the same way.
+
+The trees take turns (round-robin) so that the machine's changing load falls on each.
 
 `--base DIR` runs the jaxpend rows with another source tree too (before/after).
 Run: `.venv/bin/python benchmarks/startup.py [--n 20000] [--repeats 5] [--base DIR]`.
@@ -50,20 +52,18 @@ def _in_tree(tree):
     return dict(env=dict(os.environ, PYTHONPATH=tree), cwd=tree)
 
 
-def _process_seconds(command, expected, tree, repeats):
-    """Median wall time of `repeats` fresh processes; each must exit with `expected`
-    (a failed run is often the fastest, and must never be timed as a result)."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        done = subprocess.run(command, capture_output=True, timeout=600, **_in_tree(tree))
-        times.append(time.perf_counter() - start)
-        if done.returncode != expected:
-            raise SystemExit(
-                f"{' '.join(command[2:])} exited {done.returncode}, not {expected}: "
-                f"{done.stderr.decode(errors='replace').strip()[-500:]}"
-            )
-    return statistics.median(times), times
+def _process_seconds(command, expected, tree):
+    """Wall time of one fresh process, which must exit with `expected` (a failed run is
+    often the fastest, and must never be timed as a result)."""
+    start = time.perf_counter()
+    done = subprocess.run(command, capture_output=True, timeout=600, **_in_tree(tree))
+    seconds = time.perf_counter() - start
+    if done.returncode != expected:
+        raise SystemExit(
+            f"{' '.join(command[2:])} exited {done.returncode}, not {expected}: "
+            f"{done.stderr.decode(errors='replace').strip()[-500:]}"
+        )
+    return seconds
 
 
 def main():
@@ -77,62 +77,80 @@ def main():
     trees = {"this": None}
     if args.base:
         trees["base"] = os.path.abspath(args.base)
-    rows = {}
-    out = os.path.join(tempfile.mkdtemp(), "s.npz")
-    simulate = [*jaxpend, "simulate", "--A", f"1.3:1.4:{args.n}", "--n-save", "201", "--out", out]
-    commands = {  # label: (command, its exit status)
-        "jaxpend --help": ([*jaxpend, "--help"], 0),
-        "bifurcation --model duffing --help": (
-            [*jaxpend, "bifurcation", "--model", "duffing", "--help"],
-            0,
-        ),
-        "argument error (exit 2)": ([*jaxpend, "bifurcation", "--A", "1.3"], 2),
-        f"simulate N={args.n}, warm cache": (simulate, 0),
-    }
-    errors = {}
+    scratch = tempfile.mkdtemp()
+    outs = {name: os.path.join(scratch, f"{name}.npz") for name in trees}
+    simulate_label = f"simulate N={args.n}, warm cache"
+
+    def commands(name):  # label: (command, its exit status)
+        simulate = ["simulate", "--A", f"1.3:1.4:{args.n}", "--n-save", "201"]
+        return {
+            "jaxpend --help": ([*jaxpend, "--help"], 0),
+            "bifurcation --model duffing --help": (
+                [*jaxpend, "bifurcation", "--model", "duffing", "--help"],
+                0,
+            ),
+            "argument error (exit 2)": ([*jaxpend, "bifurcation", "--A", "1.3"], 2),
+            simulate_label: ([*jaxpend, *simulate, "--out", outs[name]], 0),
+        }
+
+    subset = np.linspace(1.3, 1.4, args.n)[
+        np.linspace(0, args.n - 1, args.subset).round().astype(int)
+    ]
+    grid = np.linspace(0, 200, 20000)
+    passes, finals = [], []
+
+    def odeint_pass():
+        start = time.perf_counter()
+        finals[:] = [
+            odeint(lambda y, t, a: _rhs(t, y, a), [0.5, 0.0], grid, args=(a,))[-1] for a in subset
+        ]
+        passes.append((time.perf_counter() - start) / len(subset))
+
     for name, tree in trees.items():
         # Each tree's sources as bytecode, as a user's Python keeps them after a first
         # run: this machine sets PYTHONDONTWRITEBYTECODE=1, under which every process
         # would compile jaxpend's modules again (about 20 ms).
         package = os.path.join(tree or _REPOSITORY, "jaxpend")
         subprocess.run([sys.executable, "-m", "compileall", "-q", package], check=True)
-        # One run first fills the caches.
-        _process_seconds(simulate, 0, tree, 1)
-        for label, (command, expected) in commands.items():
-            rows[f"{name}: {label}"] = _process_seconds(command, expected, tree, args.repeats)
-        with np.load(out) as data:  # the last timed run's result
+        _process_seconds(commands(name)[simulate_label][0], 0, tree)  # fills the caches
+    # Round-robin: each repeat runs every tree once, then (after simulate) one odeint
+    # pass, so that this shared machine's changing load falls on all of them alike.
+    times = {f"{name}: {label}": [] for name in trees for label in commands(name)}
+    for label in commands("this"):
+        for _ in range(args.repeats):
+            for name, tree in trees.items():
+                command, expected = commands(name)[label]
+                times[f"{name}: {label}"].append(_process_seconds(command, expected, tree))
+            if label == simulate_label:
+                odeint_pass()
+    errors = {}
+    for name in trees:
+        with np.load(outs[name]) as data:  # the last timed run's result
             A, ys = data["A"], data["ys"]
         check = np.linspace(0, args.n - 1, 6).round().astype(int)
         errors[name] = max(np.max(np.abs(ys[i, -1] - _reference(A[i]))) for i in check)
-    subset = A[np.linspace(0, args.n - 1, args.subset).round().astype(int)]
-    grid = np.linspace(0, 200, 20000)
-    # The subset `--repeats` times, median per trajectory: a single pass of a fraction
-    # of a second moves with the machine's load as much as the jaxpend rows do.
-    passes = []
-    for _ in range(args.repeats):
-        start = time.perf_counter()
-        finals = [
-            odeint(lambda y, t, a: _rhs(t, y, a), [0.5, 0.0], grid, args=(a,))[-1]
-            for a in subset
-        ]
-        passes.append((time.perf_counter() - start) / len(subset))
     per = statistics.median(passes)
     od_error = max(np.max(np.abs(f - _reference(a))) for f, a in zip(finals, subset))
     odeint_total = per * args.n
     print(f"{'what':<52} {'median, s':>10}")
-    for label, (median, _) in rows.items():
-        print(f"{label:<52} {median:>10.3f}")
+    for label, values in times.items():
+        print(f"{label:<52} {statistics.median(values):>10.3f}")
     print(
         f"scipy odeint, paper's call: {1e3 * per:.2f} ms per trajectory x {args.n} = "
         f"{odeint_total:.1f} s (error at t = 200: {od_error:.1e})"
     )
     for name in trees:
-        whole = rows[f"{name}: simulate N={args.n}, warm cache"][0]
+        whole = statistics.median(times[f"{name}: {simulate_label}"])
         print(
             f"{name}: whole-process simulate {whole:.2f} s (error {errors[name]:.1e}): "
             f"{odeint_total / whole:.0f}x odeint"
         )
-    print(json.dumps({k: v[1] for k, v in rows.items()} | {"odeint_per_s": passes}))
+    if "base" in trees:
+        ratio = statistics.median(times[f"this: {simulate_label}"]) / statistics.median(
+            times[f"base: {simulate_label}"]
+        )
+        print(f"this / base, whole-process simulate: {ratio:.3f}")
+    print(json.dumps(times | {"odeint_per_s": passes}))
 
 
 if __name__ == "__main__":

@@ -3,8 +3,10 @@
 A jaxpend command spends most of a short run compiling (Dopri8 over a batch: about a
 second on a 2-core CPU). With the cache on, XLA's compiled programs are written to disk
 and a second run with the same shapes loads them instead of compiling
-(`benchmarks/README.md` has the measurement). Tracing still happens; only XLA's
-compilation is saved.
+(`benchmarks/README.md` has the measurement). Tracing still happens for JAX's cache;
+for the programs it can key completely, `_program_cache.py` (switched on here, in the
+subdirectory `programs/`) keeps the executables themselves, so a second run does not
+trace them either.
 
 The cache is used by the CLI only (the library leaves JAX's configuration to its user).
 Its directory is `$JAXPEND_CACHE_DIR`, else `$XDG_CACHE_HOME/jaxpend/xla`, else
