@@ -20,11 +20,12 @@ it is:
 - the arguments' structure (a model's class and fields), the shape and dtype of each
   array argument, and the value of every other argument.
 
-Only calls it can key completely are cached: every array argument a numpy array (a
-JAX array could be committed to some device or sharding), every class in the
-arguments jaxpend's own (a user's model is code outside the digest), every other value
-a number, string, dtype, sharding, None or one of jaxpend's value-hashable solvers.
-Anything else runs through the caller's `jit` as before. A stored program is the same
+Only calls it can key completely are cached: every array argument a numpy array or a
+JAX array laid out by a named sharding (its layout is part of the key), every class
+in the arguments jaxpend's own (a user's model or observable is code outside the
+digest), every other value a number, string, dtype, sharding, None, or a tuple or one
+of jaxpend's frozen dataclasses (solvers, sweep kernels) made of these. Anything else
+runs through the caller's `jit` as before. A stored program is the same
 XLA program `jit` compiles, so results are the same bits (tests/test_program_cache.py).
 
 The directory is `programs/` inside the compilation cache's, and the cache is on only
@@ -162,7 +163,8 @@ def _key(function, leaves, treedef, static) -> str | None:
     """The digest naming the program, or None when the call cannot be keyed."""
     import jax
 
-    if not all(isinstance(leaf, np.ndarray) for leaf in leaves):
+    arrays = [_array_value(leaf) for leaf in leaves]
+    if any(value is None for value in arrays):
         return None
     if not all(_own_class(cls) for cls in _node_classes(treedef)):
         return None
@@ -177,9 +179,31 @@ def _key(function, leaves, treedef, static) -> str | None:
         repr(treedef),
         repr(jax.tree_util.tree_structure(static)),
         statics,
-        [(leaf.shape, leaf.dtype.str) for leaf in leaves],
+        arrays,
     ]
     return hashlib.sha256(repr(parts).encode()).hexdigest()
+
+
+def _array_value(leaf):
+    """An array argument's shape, dtype and placement, or None where it has none this
+    cache can name: a numpy array (on the host), or a JAX array laid out by a
+    `NamedSharding` (the sweeps' chunks; a compiled program expects its inputs where
+    they were when it was compiled)."""
+    import jax
+
+    if isinstance(leaf, np.ndarray):
+        return ("host", leaf.shape, leaf.dtype.str)
+    if isinstance(leaf, jax.Array) and isinstance(leaf.sharding, jax.sharding.NamedSharding):
+        if isinstance(leaf, jax.core.Tracer) or not leaf.is_fully_addressable:
+            return None
+        return (
+            "device",
+            leaf.shape,
+            leaf.dtype.str,
+            bool(getattr(leaf, "weak_type", False)),
+            _static_value(leaf.sharding),
+        )
+    return None
 
 
 def _node_classes(treedef):
@@ -204,9 +228,19 @@ def _static_value(value):
         mesh = value.mesh
         devices = [device.id for device in np.asarray(mesh.devices).reshape(-1)]
         return ("NamedSharding", mesh.shape_tuple, devices, repr(value.spec), value.memory_kind)
+    if isinstance(value, tuple | list):
+        parts = [_static_value(item) for item in value]
+        return None if any(part is None for part in parts) else (type(value).__name__, parts)
     cls = type(value)
     if dataclasses.is_dataclass(value) and _own_class(cls) and cls.__hash__ is not None:
-        return (f"{cls.__module__}.{cls.__qualname__}", repr(value))
+        # Every field, recursively: a field holding a user's object (an observable of
+        # their own, a diffrax solver) is code outside the digest.
+        fields = [
+            (f.name, _static_value(getattr(value, f.name))) for f in dataclasses.fields(value)
+        ]
+        if any(field is None for _, field in fields):
+            return None
+        return (f"{cls.__module__}.{cls.__qualname__}", fields)
     return None
 
 

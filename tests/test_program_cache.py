@@ -33,7 +33,10 @@ def _entries(directory):
 
 
 def _run(model, **keywords):
-    return np.asarray(simulate(model, t1=30.0, n_save=7, **keywords).ys)
+    # Saved at whole drive periods: the smaller on-grid program, quicker to compile.
+    period = float(np.ravel(model.drive_period)[0])
+    ts = period * np.arange(4)
+    return np.asarray(simulate(model, t1=ts[-1], ts=ts, **keywords).ys)
 
 
 def test_a_stored_program_gives_the_bits_of_jit(programs):
@@ -120,12 +123,12 @@ print(json.dumps(dict(counts, code=code)))
 
 def test_a_second_command_traces_nothing(tmp_path):
     """Two `jaxpend simulate` processes sharing a cache: the second loads its program
-    (no tracing, lowering or compiling) and writes the same bytes as the first and as
-    a run with every cache off."""
+    (no tracing, lowering or compiling) and writes the same bytes as the first (whose
+    program is jit's: test_a_stored_program_gives_the_bits_of_jit)."""
     runs = []
-    for index, cache in enumerate(("shared", "shared", "off")):
+    for index in range(2):
         out = tmp_path / f"s{index}.npz"
-        env = dict(os.environ, JAXPEND_CACHE_DIR=str(tmp_path / cache) if cache != "off" else "off")
+        env = dict(os.environ, JAXPEND_CACHE_DIR=str(tmp_path / "cache"))
         argv = ["simulate", "--A", "1.3:1.4:6", "--t1", "20", "--n-save", "9", "--out", str(out)]
         done = subprocess.run(
             [sys.executable, "-c", _CLI, *argv],
@@ -136,8 +139,58 @@ def test_a_second_command_traces_nothing(tmp_path):
         )
         assert done.returncode == 0, done.stderr
         runs.append((json.loads(done.stdout.strip().splitlines()[-1]), out.read_bytes()))
-    (first, bytes_first), (second, bytes_second), (_, bytes_off) = runs
+    (first, bytes_first), (second, bytes_second) = runs
     # One program: the integration (building the model and grid runs none of its own).
     assert first["programs"] == 1 and first["trace_s"] > 0
     assert second["programs"] == 0 and second["trace_s"] == 0 and second["lower_s"] == 0
-    assert bytes_first == bytes_second == bytes_off
+    assert bytes_first == bytes_second
+
+
+def test_a_sweep_chunk_is_stored_and_gives_the_bits_of_jit(programs):
+    """The sweep engine's chunk program (inputs laid out over the devices) goes through
+    the cache too."""
+    import jaxpend
+
+    settings = dict(A=np.linspace(1.40, 1.48, 6), transient=40, samples=8, lyapunov=True)
+    _program_cache.enable(None)
+    plain = jaxpend.bifurcation(**settings).data
+    _program_cache.enable(str(programs))
+    stored = jaxpend.bifurcation(**settings).data
+    assert len(_entries(programs)) == 1
+    _program_cache._loaded.clear()
+    loaded = jaxpend.bifurcation(**settings).data
+    for name in plain:
+        assert np.array_equal(plain[name], stored[name], equal_nan=True), name
+        assert np.array_equal(plain[name], loaded[name], equal_nan=True), name
+
+
+def test_a_static_value_is_described_whole_or_not_at_all():
+    """A static argument is keyed by every field, recursively; one holding anything
+    but plain values and jaxpend's own classes cannot be keyed (its code or state is
+    outside what the key sees)."""
+    from jaxpend import Period, StroboscopicSamples, SweepKernel
+    from jaxpend._stepping import DEFAULT_SOLVER
+
+    def kernel(*observables):
+        return SweepKernel.for_model(
+            DampedDrivenPendulum(),
+            observables,
+            transient=4,
+            periods=8,
+            samples=8,
+            solver=DEFAULT_SOLVER,
+            steps_per_period=32,
+        )
+
+    described = _program_cache._static_value(kernel(StroboscopicSamples(), Period()))
+    assert described is not None
+    assert described != _program_cache._static_value(
+        kernel(StroboscopicSamples(), Period(tol=1e-3))
+    )
+
+    class UsersSamples(StroboscopicSamples):  # a subclass defined outside jaxpend
+        pass
+
+    assert _program_cache._static_value(kernel(UsersSamples())) is None
+    assert _program_cache._static_value((1, lambda: 0)) is None
+    assert _program_cache._static_value((1, "a", None, np.dtype("float32"))) is not None
