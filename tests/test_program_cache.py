@@ -194,3 +194,16 @@ def test_a_static_value_is_described_whole_or_not_at_all():
     assert _program_cache._static_value(kernel(UsersSamples())) is None
     assert _program_cache._static_value((1, lambda: 0)) is None
     assert _program_cache._static_value((1, "a", None, np.dtype("float32"))) is not None
+
+
+def test_the_oldest_entries_go_beyond_the_limit(programs, monkeypatch):
+    programs.mkdir()
+    for age, name in enumerate(["new", "middle", "old"]):
+        path = programs / f"{name}.program"
+        path.write_bytes(b"x")
+        os.utime(path, (1e9 - age, 1e9 - age))
+    (programs / "other.txt").write_bytes(b"not an entry")
+    monkeypatch.setattr(_program_cache, "_MAX_ENTRIES", 2)
+    _program_cache._evict()
+    assert _entries(programs) == ["middle.program", "new.program"]
+    assert (programs / "other.txt").exists()
