@@ -32,8 +32,9 @@ The directory is `programs/` inside the compilation cache's, and the cache is on
 where that one is (the command line, `_compile_cache.enable_compile_cache`). An entry
 is a pickle holding an XLA executable: whoever can write to the user's cache directory
 could run code as the user through either, as with JAX's own cache. Entries are
-written atomically; an unreadable one is removed and compiled again; the oldest are
-removed beyond `_MAX_ENTRIES`.
+written atomically; an unreadable one, or one that fails when run, is removed (the
+call then goes through `jit`); the oldest are removed beyond `_MAX_ENTRIES`. Whatever
+fails here, a call is never worse off than under `jit` with JAX's cache alone.
 """
 
 import dataclasses
@@ -101,36 +102,27 @@ def call(function, args: tuple, jitted):
     def stored_program(leaves):
         return function(*eqx.combine(jax.tree_util.tree_unflatten(treedef, leaves), static))
 
-    program = _compile_fresh(jax.jit(stored_program), leaves)
-    if program is not None:
+    program, compiled_here = _compile(jax.jit(stored_program), leaves)
+    if compiled_here:
         _store(key, program)
-        _loaded[key] = program
-        return program(leaves)
-    return jitted(*args)
+    _loaded[key] = program
+    return program(leaves)
 
 
-def _compile_fresh(jitted, leaves):
-    """`jitted` compiled by XLA for `leaves`, or None where JAX's persistent cache
-    answered instead.
+def _compile(jitted, leaves):
+    """`(program, compiled_here)`: `jitted` compiled for `leaves`, and whether XLA
+    compiled it rather than JAX's persistent cache answering.
 
     An executable that JAX loaded from its own cache cannot be serialized again (with
     jax 0.10 on a CPU it loads, then fails at its first run: "Function ... not found"),
-    so the program stored here must come from XLA itself. JAX is kept from writing
-    these programs to its cache (it would only hold them twice), and a hit on an entry
-    written before is reported by JAX's monitoring events.
+    so only a program XLA compiled here is stored; one from JAX's cache is run as it
+    is, which is what every process did before this cache (JAX's monitoring events
+    tell the two apart). The first process to compile a program stores it in both.
     """
-    import jax
-
     hits = _persistent_cache_hits()
     before = hits[0]
-    setting = "jax_persistent_cache_min_compile_time_secs"
-    saved = getattr(jax.config, setting)
-    jax.config.update(setting, float("inf"))
-    try:
-        program = jitted.lower(leaves).compile()
-    finally:
-        jax.config.update(setting, saved)
-    return program if hits[0] == before else None
+    program = jitted.lower(leaves).compile()
+    return program, hits[0] == before
 
 
 _hits: list | None = None

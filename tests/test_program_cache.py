@@ -121,24 +121,35 @@ print(json.dumps(dict(counts, code=code)))
 """
 
 
+def _command(tmp_path, index):
+    """One `jaxpend simulate` process on the cache in tmp_path: (counts, file bytes)."""
+    out = tmp_path / f"s{index}.npz"
+    env = dict(os.environ, JAXPEND_CACHE_DIR=str(tmp_path / "cache"))
+    argv = ["simulate", "--A", "1.3:1.4:6", "--t1", "20", "--n-save", "9", "--out", str(out)]
+    done = subprocess.run(
+        [sys.executable, "-c", _CLI, *argv], capture_output=True, text=True, env=env, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1]), out.read_bytes()
+
+
+def test_a_program_from_jax_cache_is_run_not_stored(tmp_path):
+    """With its stored program gone but JAX's cache entry there, a command runs the
+    program JAX loads (which cannot be serialized again) and stores nothing."""
+    _, first = _command(tmp_path, 0)
+    programs = tmp_path / "cache" / "programs"
+    for entry in programs.glob("*.program"):
+        entry.unlink()
+    counts, second = _command(tmp_path, 1)
+    assert counts["cache_hits"] == 1 and counts["compiles"] == 0
+    assert _entries(programs) == [] and second == first
+
+
 def test_a_second_command_traces_nothing(tmp_path):
     """Two `jaxpend simulate` processes sharing a cache: the second loads its program
     (no tracing, lowering or compiling) and writes the same bytes as the first (whose
     program is jit's: test_a_stored_program_gives_the_bits_of_jit)."""
-    runs = []
-    for index in range(2):
-        out = tmp_path / f"s{index}.npz"
-        env = dict(os.environ, JAXPEND_CACHE_DIR=str(tmp_path / "cache"))
-        argv = ["simulate", "--A", "1.3:1.4:6", "--t1", "20", "--n-save", "9", "--out", str(out)]
-        done = subprocess.run(
-            [sys.executable, "-c", _CLI, *argv],
-            capture_output=True,
-            text=True,
-            env=env,
-            timeout=300,
-        )
-        assert done.returncode == 0, done.stderr
-        runs.append((json.loads(done.stdout.strip().splitlines()[-1]), out.read_bytes()))
+    runs = [_command(tmp_path, index) for index in range(2)]
     (first, bytes_first), (second, bytes_second) = runs
     # One program: the integration (building the model and grid runs none of its own).
     assert first["programs"] == 1 and first["trace_s"] > 0
