@@ -87,13 +87,17 @@ def call(function, args: tuple, jitted):
     key = _key(function, leaves, treedef, static)
     if key is None:
         return jitted(*args)
-    program = _loaded.get(key) or _load(key)
+    program = _loaded.get(key)
+    if program is not None:
+        return program(leaves)
+    program = _load(key)
     if program is not None:
         try:
-            outputs = program(leaves)
+            # A program read from disk proves itself once per process: its first run is
+            # waited for here, where a failure can still fall back to `jit`.
+            outputs = jax.block_until_ready(program(leaves))
         except Exception as error:  # noqa: BLE001 (a stored program that fails is dropped)
             _log.debug("program cache: stored program %s failed (%s)", key, error)
-            _loaded.pop(key, None)
             _remove(_path(key))
             return jitted(*args)
         _loaded[key] = program

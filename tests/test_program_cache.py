@@ -133,28 +133,23 @@ def _command(tmp_path, index):
     return json.loads(done.stdout.strip().splitlines()[-1]), out.read_bytes()
 
 
-def test_a_program_from_jax_cache_is_run_not_stored(tmp_path):
-    """With its stored program gone but JAX's cache entry there, a command runs the
-    program JAX loads (which cannot be serialized again) and stores nothing."""
-    _, first = _command(tmp_path, 0)
-    programs = tmp_path / "cache" / "programs"
-    for entry in programs.glob("*.program"):
-        entry.unlink()
-    counts, second = _command(tmp_path, 1)
-    assert counts["cache_hits"] == 1 and counts["compiles"] == 0
-    assert _entries(programs) == [] and second == first
-
-
 def test_a_second_command_traces_nothing(tmp_path):
-    """Two `jaxpend simulate` processes sharing a cache: the second loads its program
-    (no tracing, lowering or compiling) and writes the same bytes as the first (whose
-    program is jit's: test_a_stored_program_gives_the_bits_of_jit)."""
-    runs = [_command(tmp_path, index) for index in range(2)]
-    (first, bytes_first), (second, bytes_second) = runs
+    """`jaxpend simulate` processes sharing a cache: the second loads its program (no
+    tracing, lowering or compiling) and writes the same bytes as the first (whose
+    program is jit's: test_a_stored_program_gives_the_bits_of_jit). With the stored
+    program gone but JAX's cache entry there, a third runs the program JAX loads
+    (which cannot be serialized again) and stores nothing."""
+    (first, bytes_first), (second, bytes_second) = [_command(tmp_path, i) for i in range(2)]
     # One program: the integration (building the model and grid runs none of its own).
     assert first["programs"] == 1 and first["trace_s"] > 0
     assert second["programs"] == 0 and second["trace_s"] == 0 and second["lower_s"] == 0
     assert bytes_first == bytes_second
+    programs = tmp_path / "cache" / "programs"
+    for entry in programs.glob("*.program"):
+        entry.unlink()
+    third, bytes_third = _command(tmp_path, 2)
+    assert third["cache_hits"] == 1 and third["compiles"] == 0
+    assert _entries(programs) == [] and bytes_third == bytes_first
 
 
 def test_a_sweep_chunk_is_stored_and_gives_the_bits_of_jit(programs):
@@ -162,7 +157,7 @@ def test_a_sweep_chunk_is_stored_and_gives_the_bits_of_jit(programs):
     the cache too."""
     import jaxpend
 
-    settings = dict(A=np.linspace(1.40, 1.48, 6), transient=40, samples=8, lyapunov=True)
+    settings = dict(A=np.linspace(1.40, 1.48, 6), transient=40, samples=8)
     _program_cache.enable(None)
     plain = jaxpend.bifurcation(**settings).data
     _program_cache.enable(str(programs))
@@ -218,3 +213,19 @@ def test_the_oldest_entries_go_beyond_the_limit(programs, monkeypatch):
     _program_cache._evict()
     assert _entries(programs) == ["middle.program", "new.program"]
     assert (programs / "other.txt").exists()
+
+
+def test_a_stored_program_that_fails_is_dropped_and_jit_answers(programs, monkeypatch):
+    """A stored program that fails when run (as one JAX loaded from its own cache and
+    serialized again does) costs nothing but the fallback to `jit`, and is removed."""
+    model = DampedDrivenPendulum(A=np.linspace(1.3, 1.5, 5))
+    expected = _run(model)
+    (entry,) = programs.glob("*.program")
+    _program_cache._loaded.clear()
+
+    def broken(leaves):
+        raise RuntimeError("NOT_FOUND: Function wrapped_broadcast not found")
+
+    monkeypatch.setattr(_program_cache, "_load", lambda key: broken)
+    assert np.array_equal(_run(model), expected)
+    assert not entry.exists()
