@@ -136,7 +136,7 @@ class Grid:
         The model's axis parameters are 1-D (one value per point); its fixed ones are
         0-d, shared by the batch, so that the vector field computes what depends only
         on them (the drive term, when the drive is fixed) once per stage rather than
-        once per member: the same arithmetic, so the same bits (tests/test_grid.py).
+        once per member: the same arithmetic, so the same bits (tests/test_sweep.py).
         """
         fields = {
             name: self.flat_values(name, start, stop) if name in self.axes else self.fixed[name]
