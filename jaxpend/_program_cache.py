@@ -47,7 +47,7 @@ import sys
 
 import numpy as np
 
-__all__ = ["call", "enable", "program_directory"]
+__all__ = ["call", "enable", "preload", "program_directory", "remember"]
 
 _log = logging.getLogger(__name__)
 
@@ -58,6 +58,8 @@ _PLAIN = (type(None), bool, int, float, str, np.dtype)
 
 _directory: str | None = None
 _loaded: dict = {}  # key -> compiled program, for calls after the first in a process
+_preloading: dict = {}  # key -> Future of `_load(key)`, started by `preload`
+_used: list = []  # the keys this process called, in order, for `remember`
 _source_digest: str | None = None
 
 
@@ -87,10 +89,13 @@ def call(function, args: tuple, jitted):
     key = _key(function, leaves, treedef, static)
     if key is None:
         return jitted(*args)
+    if key not in _used:
+        _used.append(key)
     program = _loaded.get(key)
     if program is not None:
         return program(leaves)
-    program = _load(key)
+    preloading = _preloading.pop(key, None)
+    program = preloading.result() if preloading is not None else _load(key)
     if program is not None:
         try:
             # A program read from disk proves itself once per process: its first run is
@@ -111,6 +116,59 @@ def call(function, args: tuple, jitted):
         _store(key, program)
     _loaded[key] = program
     return program(leaves)
+
+
+def preload(command: str) -> None:
+    """Start reading, in a background thread, the programs that the last run of
+    `command` used, so that loading them overlaps the imports and set-up that come
+    before the first call (loading releases the GIL).
+
+    Only a hint: `call` takes a preloaded program only under its own key, computed
+    from the call's arguments, so a stale hint costs a wasted read, never a wrong
+    program.
+    """
+    if _directory is None:
+        return
+    try:
+        with open(_hint_path(command)) as file:
+            keys = file.read().split()
+    except OSError:
+        return
+    import concurrent.futures
+
+    import jax
+
+    jax.devices()  # the backend, before another thread deserializes for it
+    loader = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="jaxpend-preload")
+    for key in keys:
+        if len(key) == 64 and key not in _preloading:
+            _preloading[key] = loader.submit(_load, key)
+    loader.shutdown(wait=False)
+
+
+def remember(command: str) -> None:
+    """Note the programs this process called, for `preload(command)` next time."""
+    if _directory is None or not _used:
+        return
+    from ._io import write_text_atomic
+
+    path, text = _hint_path(command), "\n".join(_used) + "\n"
+    try:
+        with open(path) as file:
+            if file.read() == text:
+                return  # as noted last time: no write (and no fsync) needed
+    except OSError:
+        pass
+    try:
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        write_text_atomic(path, text)
+    except OSError as error:
+        _log.debug("program cache: could not note the programs of %s (%s)", command, error)
+
+
+def _hint_path(command: str) -> str:
+    name = hashlib.sha256(command.encode()).hexdigest()[:16]
+    return os.path.join(_directory, "last", name)
 
 
 def _compile(jitted, leaves):

@@ -21,11 +21,16 @@ from jaxpend.models import DampedDrivenPendulum, Duffing, as_parameter
 def programs(tmp_path):
     """The program cache on, in a directory of its own, with nothing loaded."""
     directory = tmp_path / "programs"
+
+    def forget():
+        for state in (_program_cache._loaded, _program_cache._preloading, _program_cache._used):
+            state.clear()
+
     _program_cache.enable(str(directory))
-    _program_cache._loaded.clear()
+    forget()
     yield directory
     _program_cache.enable(None)
-    _program_cache._loaded.clear()
+    forget()
 
 
 def _entries(directory):
@@ -229,3 +234,26 @@ def test_a_stored_program_that_fails_is_dropped_and_jit_answers(programs, monkey
     monkeypatch.setattr(_program_cache, "_load", lambda key: broken)
     assert np.array_equal(_run(model), expected)
     assert not entry.exists()
+
+
+def test_a_command_preloads_what_it_used_last_time(programs):
+    """`remember` notes the programs a command called; `preload` reads them in the
+    background next time, and a call takes one only under its own key (a stale or
+    foreign hint changes nothing)."""
+    model = DampedDrivenPendulum(A=np.linspace(1.3, 1.5, 5))
+    expected = _run(model)
+    _program_cache.remember("simulate")
+    (key,) = _program_cache._used
+    hint = programs / "last"
+    (note,) = hint.iterdir()
+    assert note.read_text().split() == [key]
+    # A new process, as far as the cache can tell: nothing loaded; a stale key noted too.
+    _program_cache._loaded.clear()
+    note.write_text(f"{'0' * 64}\n{key}\n")
+    _program_cache.preload("simulate")
+    assert set(_program_cache._preloading) == {"0" * 64, key}
+    assert np.array_equal(_run(model), expected)
+    assert key not in _program_cache._preloading and key in _program_cache._loaded
+    assert _program_cache._preloading.pop("0" * 64).result() is None  # no such program
+    _program_cache.preload("another command")  # never run: nothing to read
+    assert _program_cache._preloading == {}

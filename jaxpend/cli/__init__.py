@@ -140,7 +140,11 @@ def main(argv=None) -> int:
             from .._compile_cache import enable_compile_cache
 
             enable_compile_cache()
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        if code == 0 and "jaxpend._program_cache" in sys.modules:
+            # What the command's programs were, for its next run (`preload`).
+            sys.modules["jaxpend._program_cache"].remember(args.command)
+        return code
     except SystemExit:  # argparse's own exits (usage errors: 2, --help: 0)
         raise
     except BaseException as error:  # noqa: BLE001 (every failure becomes one line)
