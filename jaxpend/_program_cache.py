@@ -47,7 +47,7 @@ import sys
 
 import numpy as np
 
-__all__ = ["call", "enable", "preload", "program_directory", "remember"]
+__all__ = ["call", "enable", "preload", "remember"]
 
 _log = logging.getLogger(__name__)
 
@@ -67,11 +67,6 @@ def enable(directory: str | None) -> None:
     """Keep programs in `directory` (None: off)."""
     global _directory
     _directory = directory
-
-
-def program_directory() -> str | None:
-    """Where programs are kept, or None when the cache is off."""
-    return _directory
 
 
 def call(function, args: tuple, jitted):
