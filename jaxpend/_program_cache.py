@@ -38,6 +38,7 @@ fails here, a call is never worse off than under `jit` with JAX's cache alone.
 """
 
 import dataclasses
+import functools
 import hashlib
 import logging
 import os
@@ -339,7 +340,9 @@ def _environment() -> list:
     ]
 
 
+@functools.cache
 def _cpu_flags() -> str:
+    """The processor's instruction-set flags (read once per process: they do not change)."""
     try:
         with open("/proc/cpuinfo") as file:
             for line in file:
