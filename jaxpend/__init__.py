@@ -41,6 +41,8 @@ _EXPORTS = {
     "lyapunov_map": "_engine.drivers",
     "LyapunovSpectrum": "_analysis.tangent_lyapunov",
     "Observable": "_engine.observables",
+    "open_result": "_engine.result_files",
+    "MissingExtraError": "_core.errors",
     "paper_lyapunov": "_analysis.paper_lyapunov",
     "PAPER_VALUES": "_engine.grid",
     "PaperLyapunov": "_analysis.paper_lyapunov",

@@ -15,6 +15,7 @@ import dataclasses
 import numpy as np
 
 from .._core.errors import InputError
+from .._core.labelled import attach, field_attrs, schema_of, to_dataset, variable
 from .._core.status import STATUS_OK
 from .._engine.questions import AxisRule, SweepQuestion, ask, plan
 from .._engine.result import Sweep
@@ -86,7 +87,10 @@ class Basins:
         return lines
 
     def arrays(self) -> dict:
+        """The sweep's arrays (`Sweep.arrays`), the labels and the attractors, and the
+        Dataset's description (`to_xarray`)."""
         out = self.orbits.arrays()
+        schema = schema_of(out)
         out.update(
             label=self.labels,
             attractor_period=self.attractor_period,
@@ -99,7 +103,41 @@ class Basins:
                 for c, name in enumerate(self.orbits.state_names)
             }
         )
-        return out
+        return attach(out, self._labels(schema))
+
+    def _labels(self, schema: dict) -> dict:
+        """The sweep's description, with the labels over the grid and the attractors
+        along `attractor` (1..K, the label of each)."""
+        grid = list(self.orbits.axes)
+        units = self.orbits.units
+        schema["result"] = "Basins"
+        schema["variables"]["label"] = variable(
+            grid, {"long_name": "attractor label (0: no periodic attractor found)"}
+        )
+        count = len(self.attractor_period)
+        schema["coords"]["attractor"] = variable(
+            ["attractor"], {"long_name": "attractor label"}, values=np.arange(1, count + 1)
+        )
+        along = ["attractor"]
+        schema["variables"].update(
+            attractor_period=variable(along, {"long_name": "period", "units": "drive periods"}),
+            attractor_winding=variable(along, {"long_name": "whole turns per cycle", "units": "1"}),
+            attractor_count=variable(along, {"long_name": "grid points in the basin"}),
+        )
+        for name in self.orbits.state_names:
+            attrs = field_attrs(units, name)
+            attrs["long_name"] += " at the attractor's canonical point"
+            schema["variables"][f"attractor_{name}"] = variable(along, attrs)
+        return schema
+
+    def to_xarray(self):
+        """The basins as an `xarray.Dataset`: the sweep's variables and `label` over the
+        grid (`theta0`, `v0`), the attractors along `attractor`, with units and the
+        settings as attributes (`Sweep.to_xarray`).
+
+        **Raises:** `MissingExtraError` without the extra `jaxpend[xarray]`.
+        """
+        return to_dataset(self.arrays())
 
 
 def label_attractors(
@@ -200,6 +238,9 @@ BASINS = SweepQuestion(
     options={"match_tol": DEFAULT_MATCH_TOL},
     check_options=_check_match_tol,
     finish=_labelled,
+    attrs=lambda options: {"result": "Basins", "match_tol": options["match_tol"]},
+    # The labels are matched over the whole grid at once.
+    streams=False,
 )
 
 

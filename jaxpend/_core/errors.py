@@ -9,7 +9,9 @@ the message:
   an argument's value, type or combination is not allowed. The message names the
   argument, what was given and what is allowed. `TooLargeError` is the input error of a
   request refused before any work because the machine cannot hold or finish it (the
-  numbers say why).
+  numbers say why). `MissingExtraError` is the input error of a request that needs an
+  optional extra this installation lacks (`.nc` or `.zarr` output without
+  `jaxpend[xarray]`): refused before any work, its message names the extra.
 - `ConvergenceError`: a computation ran and did not converge (Newton's method, a
   continuation step, a bifurcation that was bracketed but not located). It carries what
   was found before it, `partial`, where there is any.
@@ -27,6 +29,7 @@ __all__ = [
     "JaxpendError",
     "InputError",
     "TooLargeError",
+    "MissingExtraError",
     "ConvergenceError",
     "CheckpointError",
     "CheckpointBusyError",
@@ -46,6 +49,11 @@ class InputError(JaxpendError, ValueError):
 class TooLargeError(InputError):
     """A request refused before any work: it would need more memory, or more time, than
     the machine has. The message gives the numbers and what to ask for instead."""
+
+
+class MissingExtraError(InputError, ImportError):
+    """A request that needs an optional extra which is not installed (also an
+    `ImportError`). The message names the extra to install and what works without it."""
 
 
 class ConvergenceError(JaxpendError, RuntimeError):

@@ -34,6 +34,7 @@ from .._core.files import save_npz_atomic, write_text_atomic
 __all__ = [
     "CheckpointStore",
     "CheckpointMismatchError",
+    "differing",
     "discard_checkpoint",
     "fingerprint_of",
 ]
@@ -60,6 +61,18 @@ def _json_default(value):
     if isinstance(value, np.generic):
         return value.item()
     return repr(value)
+
+
+def differing(old: dict, new: dict) -> str:
+    """The keys of two sweep descriptions whose values differ, as 'a, b' (or
+    'unknown')."""
+    keys = sorted(
+        k
+        for k in set(old) | set(new)
+        if json.dumps(old.get(k), sort_keys=True, default=_json_default)
+        != json.dumps(new.get(k), sort_keys=True, default=_json_default)
+    )
+    return ", ".join(keys) or "unknown"
 
 
 def _is_engine_file(name: str) -> bool:
@@ -174,16 +187,10 @@ class CheckpointStore:
             )
         if manifest is not None:
             if manifest.get("fingerprint") != digest:
-                old = manifest.get("description", {})
-                differ = sorted(
-                    k
-                    for k in set(old) | set(description)
-                    if json.dumps(old.get(k), sort_keys=True, default=_json_default)
-                    != json.dumps(description.get(k), sort_keys=True, default=_json_default)
-                )
+                differ = differing(manifest.get("description", {}), description)
                 raise CheckpointMismatchError(
                     f"cannot resume {self.directory!r}: it was written by a sweep with "
-                    f"different parameters (differing: {', '.join(differ) or 'unknown'}); "
+                    f"different parameters (differing: {differ}); "
                     "rerun with the original parameters or delete it"
                 )
             chunk_size = int(manifest["chunk_size"])

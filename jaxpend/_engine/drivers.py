@@ -72,14 +72,9 @@ def _lyapunov_map_observables(settings, options):
     from .observables import Lyapunov, StroboscopicSamples
 
     chosen = [StroboscopicSamples()] if options["keep_samples"] else []
-    return [*chosen, _period(settings), Lyapunov()]
-
-
-def _with_lambda_2(sweep: Sweep, grid, options) -> Sweep:
-    spectrum = sweep.data["spectrum"]
-    if spectrum.shape[-1] >= 2:
-        sweep.data["lambda_2"] = np.ascontiguousarray(spectrum[..., 1])
-    return sweep
+    # lambda_2 from the kernel, chunk by chunk, so that a map streamed into a store has
+    # it without a pass over the whole result.
+    return [*chosen, _period(settings), Lyapunov(second=True)]
 
 
 LYAPUNOV_MAP = SweepQuestion(
@@ -94,7 +89,6 @@ LYAPUNOV_MAP = SweepQuestion(
     axes=AxisRule(None, "--A 1:1.6:256 --omega 0.5:1:256"),
     observables=_lyapunov_map_observables,
     options={"keep_samples": False},
-    finish=_with_lambda_2,
     tangents=True,
 )
 

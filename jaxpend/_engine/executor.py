@@ -28,6 +28,8 @@ import time
 import jax
 import numpy as np
 
+from .layout import UniformLayout
+
 __all__ = ["ChunkExecutor", "SEGMENTED_FROM_SECONDS"]
 
 # The speed guessed for a chunk before any of it has run: Dopri8 trajectory-steps per
@@ -152,11 +154,15 @@ class ChunkExecutor:
 
     `spec` is the outputs' `{name: (trailing, dtype)}`. `run(indices, results, store,
     progress)` computes the chunks `indices` in turn, writes each into `results` (flat
-    arrays over the whole grid) and, with a `CheckpointStore`, to disk.
+    arrays over the whole grid; None for a sweep streamed into a store) and, with a
+    store (`CheckpointStore`, `ZarrStore`), to disk. `layout` says which members each
+    chunk holds (`layout.py`; default: runs of `chunk`); `chunk` is the size every chunk
+    is computed at (padded), a multiple of 8 x the device count.
     """
 
-    def __init__(self, grid, kernel, spec, chunk: int, devices):
+    def __init__(self, grid, kernel, spec, chunk: int, devices, layout=None):
         self.grid, self.kernel, self.spec, self.chunk = grid, kernel, spec, chunk
+        self.layout = UniformLayout(grid.size, chunk) if layout is None else layout
         self.mesh = jax.sharding.Mesh(np.asarray(devices), ("batch",))
         self.clock = None
         if _segmentable(kernel):
@@ -169,8 +175,7 @@ class ChunkExecutor:
         return self.clock is not None
 
     def bounds(self, index: int) -> tuple[int, int]:
-        start = index * self.chunk
-        return start, min(self.grid.size, start + self.chunk)
+        return self.layout.bounds(index)
 
     def inputs(self, start: int, stop: int):
         """The chunk's model and initial state, padded and placed on the devices."""
@@ -245,7 +250,8 @@ class ChunkExecutor:
                     f"{(self.chunk, *trailing)}"
                 )
             arrays[name] = array[: stop - start].astype(dtype, copy=False)
-            results[name][start:stop] = arrays[name]
+            if results is not None:
+                results[name][start:stop] = arrays[name]
         if store is not None:
             store.save(index, arrays)
         return stop - start

@@ -73,6 +73,12 @@ class SweepQuestion:
     - `tangents`: whether its own observables carry tangent vectors.
     - `check_options(options)`: refuses bad values of the question's own options
       before any work (raises `InputError`).
+    - `attrs(options)`: the result's Dataset attributes of this question (its kind,
+      its options), known before any work, so that a streamed store has them from the
+      start.
+    - `streams`: whether a sweep streamed into a store needs only a few chunks in
+      memory; False when `finish` reads every output at once (the basins' labels), so
+      the whole result is counted against the memory before any work.
     """
 
     name: str
@@ -85,6 +91,8 @@ class SweepQuestion:
     defaults_for: Callable | None = None
     tangents: bool = False
     check_options: Callable | None = None
+    attrs: Callable | None = None
+    streams: bool = True
 
     def settings_defaults(self, given: Mapping) -> dict:
         """The defaults for the settings not in `given`."""
@@ -141,11 +149,17 @@ def plan(model, keywords: Mapping, question: SweepQuestion):
     return grid, settings, rest
 
 
-def ask(question: SweepQuestion, grid, settings: SweepSettings, **keywords):
+def ask(question: SweepQuestion, grid, settings: SweepSettings, *, attrs=None, **keywords):
     """Answer `question` over `grid`: one pass per chunk on the sweep engine.
 
     `keywords`: the question's own options (`question.options`) and, where it takes
-    them, `name=True` for each registered extra observable wanted.
+    them, `name=True` for each registered extra observable wanted. `attrs`: more
+    attributes for the result's Dataset (the command line).
+
+    With a store (`settings.store`) the result is in the store. A worker whose share is
+    done before the others' gets the `Sweep` (its `complete` False) and no finish: the
+    process that completes the store runs the finish, adds its arrays to the store and
+    marks it complete.
 
     **Raises:** `InputError` for axes the question cannot take or an unknown keyword.
     """
@@ -159,28 +173,77 @@ def ask(question: SweepQuestion, grid, settings: SweepSettings, **keywords):
     if question.check_options is not None:
         question.check_options(options)
     observables = [*question.observables(settings, options), *extra_observables(keywords)]
-    sweep = run(grid, settings, observables, desc=question.name)
-    if question.finish is None:
-        return sweep
-    return question.finish(sweep, grid, options)
+    own = dict(question.attrs(options)) if question.attrs is not None else {}
+    sweep = run(
+        grid,
+        settings,
+        observables,
+        desc=question.name,
+        attrs={**own, **dict(attrs or {})},
+        whole_in_memory=not question.streams,
+    )
+    store = sweep.store
+    if store is not None and len(store.finished()) < store.n_chunks():
+        return sweep  # this worker's share is done; the store is not
+    result = sweep if question.finish is None else question.finish(sweep, grid, options)
+    if store is not None:
+        if question.finish is not None:
+            from .._core.labelled import schema_of
+
+            arrays = result.arrays()
+            store.add(arrays, schema_of(arrays))
+        store.mark_complete()
+    return result
 
 
-def run(grid, settings: SweepSettings, observables, *, desc: str = "sweep"):
+def run(
+    grid,
+    settings: SweepSettings,
+    observables,
+    *,
+    desc: str = "sweep",
+    attrs=None,
+    whole_in_memory: bool = False,
+):
     """`observables` over `grid` (a `Grid`) in one pass per chunk, as a `Sweep`: the
-    shared core of every question."""
+    shared core of every question. `attrs`: more attributes for its Dataset;
+    `whole_in_memory`: a streamed sweep's every output will be read at once after."""
     from .kernel import SweepKernel
+    from .labels import sweep_labels
     from .result import Sweep
     from .sweep import run_sweep
 
     kernel = SweepKernel.for_model(grid.model, observables, settings)
+    spec = kernel.outputs()
+    units = dict(getattr(grid.model, "units", {}) or {})
+    attrs = dict(attrs or {})
+    labels = None
+    if settings.store is not None:
+        labels = sweep_labels(
+            model=grid.model_name,
+            units=units,
+            axes=grid.axes,
+            fixed=grid.fixed,
+            state_names=kernel.state_names,
+            settings=settings.describe(),
+            trailing={name: len(trailing) for name, (trailing, _) in spec.items()},
+            attrs=attrs,
+        )
     data = run_sweep(
         grid,
         kernel,
-        outputs=kernel.outputs(),
+        outputs=spec,
         fingerprint=kernel.describe(),
         desc=desc,
+        labels=labels,
+        whole_in_memory=whole_in_memory,
         **settings.execution(),
     )
+    store = None
+    if settings.store is not None:
+        from .zarr_store import ZarrStore
+
+        store = ZarrStore(settings.store)
     return Sweep(
         model=grid.model_name,
         state_names=kernel.state_names,
@@ -189,4 +252,7 @@ def run(grid, settings: SweepSettings, observables, *, desc: str = "sweep"):
         fixed=dict(grid.fixed),
         data=data,
         settings=settings,
+        units=units,
+        attrs=attrs,
+        store=store,
     )

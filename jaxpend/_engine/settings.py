@@ -15,10 +15,10 @@ from collections.abc import Mapping
 
 from .._core.defaults import MAX_PERIOD
 from .._core.errors import InputError
-from .._core.options import check_options, is_number, option, option_fields
+from .._core.options import check_options, is_integer, is_number, option, option_fields
 from .._integration.settings import PassSettings
 
-__all__ = ["SweepSettings", "SweepOptions", "default_period_tol"]
+__all__ = ["SweepSettings", "SweepOptions", "default_period_tol", "parse_worker"]
 
 # Period tolerance by precision. float64: integration error < 1e-9 per sample
 # (`_analysis/periods.py`), so a settled orbit repeats to ~1e-9; 1e-6 leaves a margin of
@@ -35,6 +35,24 @@ def default_period_tol(precision: str) -> float:
     return _PERIOD_TOL[precision]
 
 
+def parse_worker(value) -> tuple[int, int]:
+    """`(i, n)` from `(i, n)` or "i/n", with 0 <= i < n.
+
+    **Raises:** `InputError` naming what was given.
+    """
+    parts = value.split("/") if isinstance(value, str) else value
+    try:
+        parts = [int(p) if isinstance(p, str) else p for p in parts]
+        valid = len(parts) == 2 and all(is_integer(p) and not isinstance(p, bool) for p in parts)
+        i, n = (int(p) for p in parts) if valid else (0, 0)
+        valid = valid and 0 <= i < n
+    except (TypeError, ValueError):
+        valid = False
+    if not valid:
+        raise InputError(f"worker must be I/N (or (i, n)) with 0 <= I < N, got {value!r}")
+    return i, n
+
+
 @dataclasses.dataclass(frozen=True)
 class SweepSettings(PassSettings):
     """Every setting of a sweep (the drivers' keywords; the CLI's flags with dashes).
@@ -47,8 +65,12 @@ class SweepSettings(PassSettings):
     - `chunk_size`: members per chunk (None: sized to the memory); `memory_fraction`:
       the share of device memory a chunk may use (0.25); `checkpoint`: a directory for
       finished chunks (None: none; the CLI's default is OUT.partial); `resume`: continue
-      the sweep recorded there (False); `quiet`: no progress output (True). These five
-      change how a sweep runs, never its numbers, and take no part in equality.
+      the sweep recorded there (False); `quiet`: no progress output (True).
+    - `store`: a Zarr store (a path ending in .zarr) the result is written into chunk
+      by chunk instead of being held in memory; the store is its own checkpoint (None:
+      none); `worker`: `(i, n)` or "i/n", 0 <= i < n: compute only the i-th of n shares
+      of the store's chunks, beside other workers (None: all of them).
+      These change how a sweep runs, never its numbers, and take no part in equality.
 
     **Raises:** `InputError` naming the setting, the value given and what is allowed.
     """
@@ -87,10 +109,25 @@ class SweepSettings(PassSettings):
         False, "continue an interrupted sweep from its checkpoint", affects_results=False
     )
     quiet: bool = option(True, "no progress output", cli=False, affects_results=False)
+    store: str | None = option(
+        None, "a Zarr store (.zarr) to stream the result into", cli=False, affects_results=False
+    )
+    worker: tuple | None = option(
+        None, "compute only share I of N of the store's chunks", cli=False, affects_results=False
+    )
 
     def __post_init__(self):
         super().__post_init__()
         check_options(self)
+        if self.store is not None:
+            if not str(self.store).rstrip("/").endswith(".zarr"):
+                raise InputError(f"store must be a path ending in .zarr, got {self.store!r}")
+            if self.checkpoint is not None:
+                raise InputError("a store is its own checkpoint: give store or checkpoint")
+        if self.worker is not None:
+            object.__setattr__(self, "worker", parse_worker(self.worker))
+            if self.store is None:
+                raise InputError("worker needs a store (store='OUT.zarr') that the workers share")
         if self.tol is None:
             object.__setattr__(self, "tol", default_period_tol(self.precision))
         elif not (is_number(self.tol) and self.tol > 0):
@@ -98,8 +135,10 @@ class SweepSettings(PassSettings):
         object.__setattr__(self, "tol", float(self.tol))
         if not (is_number(self.memory_fraction) and 0 < self.memory_fraction <= 1):
             raise InputError(f"memory_fraction must be in (0, 1], got {self.memory_fraction!r}")
-        if self.resume and self.checkpoint is None:
-            raise InputError("resume=True needs a checkpoint directory (checkpoint=DIR)")
+        if self.resume and self.checkpoint is None and self.store is None:
+            raise InputError(
+                "resume=True needs a checkpoint directory (checkpoint=DIR) or a store (store=)"
+            )
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
@@ -127,6 +166,8 @@ class SweepSettings(PassSettings):
             "checkpoint": self.checkpoint,
             "resume": self.resume,
             "quiet": self.quiet,
+            "store": self.store,
+            "worker": self.worker,
         }
 
 

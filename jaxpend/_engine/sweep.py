@@ -23,11 +23,21 @@ chunks of a fixed size `chunk_size`. `run_sweep` puts the parts together:
   chunks in flight; `resume=True` loads the finished chunks and computes the rest with
   the recorded chunk size, so the result is bit-identical to an uninterrupted run on the
   same machine.
+- **Stores** (`zarr_store.py`). With `store=OUT.zarr` the result is never held in
+  memory: each finished chunk is written into the Zarr store, which is its own
+  checkpoint (`resume=True` continues from the chunks present), chunks laid out so that
+  each is one Zarr chunk of every output (`layout.py`). Memory holds a few chunks, and
+  that is what the up-front check counts (`whole_in_memory` for a question whose finish
+  reads every output at once). `worker=(i, n)` computes only the chunks c with
+  c mod n == i, beside other workers and with no lockstep between them (with `resume`,
+  then every chunk still missing); the processes of a `jax.distributed` run share one
+  store the same way.
 - **Progress** (`progress.py`). A tqdm bar counts members; without a TTY on stderr,
   plain lines with the time left; `quiet=True` for none. Long chunks move it from
   within (`executor.py`, "Segments").
 """
 
+import itertools
 import math
 from collections.abc import Callable, Mapping
 
@@ -40,6 +50,7 @@ from .._core.memory import available_device_memory, check_fits_in_memory, format
 from .checkpoint import CheckpointStore, discard_checkpoint, fingerprint_of
 from .executor import ChunkExecutor
 from .grid import Grid
+from .layout import aligned_layout, round_up
 from .progress import Progress
 
 __all__ = [
@@ -56,6 +67,9 @@ _WORK_BYTES_PER_MEMBER = 4096
 # The outputs are held several times on the device while a chunk is computed (the
 # scanned samples, the unwrapped and wrapped angles, the differences for the period test).
 _OUTPUT_COPIES = 4
+# Chunks of a streamed sweep held on the host at once: the one computing (its outputs
+# come back here), the one being written, the one being prepared.
+_IN_FLIGHT = 3
 # Largest default chunk per device: beyond ~8192 members a batch is no faster per member
 # on CPU (docs/explorer.md), and smaller chunks checkpoint and report progress more often.
 _MAX_DEFAULT_CHUNK = 16384
@@ -123,6 +137,10 @@ def run_sweep(
     fingerprint=None,
     quiet: bool = False,
     desc: str = "sweep",
+    store: str | None = None,
+    worker: tuple[int, int] | None = None,
+    labels: Mapping | None = None,
+    whole_in_memory: bool = False,
 ) -> dict:
     """Evaluate `kernel` on every point of `grid`, chunk by chunk, on all local devices.
 
@@ -144,8 +162,13 @@ def run_sweep(
     - `fingerprint`: JSON-able description of everything else that determines the
       results (kernel options); with the grid and the outputs it identifies the sweep.
     - `quiet`: no progress output (default False). `desc`: the progress label.
+    - `store`: a Zarr store (`OUT.zarr`) to stream the result into instead of memory
+      (module docstring); `labels` its Dataset's description (`labels.py`), and
+      `whole_in_memory` when the caller will read every output at once afterwards.
+    - `worker`: `(i, n)`, compute only this worker's share of the store's chunks.
 
-    **Returns:** `{name: np.ndarray of shape (*grid.shape, *trailing)}`.
+    **Returns:** `{name: np.ndarray of shape (*grid.shape, *trailing)}`; with a store,
+    the store's arrays of that shape (Zarr arrays, read when indexed).
 
     **Raises:** `TooLargeError` if the result would not fit in the available host memory
     (before any work); `InputError` for a bad chunk size; `CheckpointMismatchError` if
@@ -158,26 +181,39 @@ def run_sweep(
         raise InputError(f"grid must be a jaxpend.Grid, got {type(grid).__name__}")
     spec = _normalise_outputs(outputs)
     n_points = grid.size
-    check_fits_in_memory(
-        result_bytes(n_points, spec),
-        f"{n_points} points x {format_bytes(result_bytes(1, spec))} each",
-        advice="use fewer points or fewer samples",
-    )
+    if store is None and worker is not None:
+        raise InputError("worker=(i, n) needs a store (store='OUT.zarr') the workers share")
+    if store is None or whole_in_memory:
+        check_fits_in_memory(
+            result_bytes(n_points, spec),
+            f"{n_points} points x {format_bytes(result_bytes(1, spec))} each",
+            advice="use fewer points or fewer samples"
+            + ("" if store is not None else ", or stream it into a .zarr store"),
+        )
     devices = jax.local_devices()
     chunk = plan_chunk_size(
         n_points, spec, chunk_size=chunk_size, memory_fraction=memory_fraction, devices=devices
     )
+    description = {
+        "grid": grid.describe(),
+        "outputs": {k: [list(t), d.str] for k, (t, d) in spec.items()},
+        "kernel": fingerprint,
+    }
+    if store is not None:
+        if checkpoint is not None:
+            raise InputError("a store is its own checkpoint: give store or checkpoint, not both")
+        if labels is None:
+            raise InputError("a store needs its Dataset's description (labels=)")
+        sweep = {"description": description, "digest": fingerprint_of(description)}
+        return _streamed(
+            grid, kernel, spec, store, sweep, labels, chunk, devices, resume, worker, quiet, desc
+        )
     n_processes, process = jax.process_count(), jax.process_index()
     if n_processes > 1 and checkpoint is None:
         raise InputError(
             "a sweep over several processes (jax.distributed) needs a checkpoint "
             "directory on a shared filesystem"
         )
-    description = {
-        "grid": grid.describe(),
-        "outputs": {k: [list(t), d.str] for k, (t, d) in spec.items()},
-        "kernel": fingerprint,
-    }
     store = CheckpointStore(checkpoint) if checkpoint is not None else None
     try:
         if store is not None and process == 0:
@@ -274,3 +310,77 @@ def _computed(grid, kernel, spec, chunk, devices, store, finished, quiet, desc) 
         # the result and deletes the checkpoint, which must not happen under a reader.
         _in_step(_sync, "jaxpend-sweep-assembled")
     return results
+
+
+def _check_streamed_memory(layout, spec, quantum) -> None:
+    """The up-front check of a streamed sweep: the chunks held at once, not the result."""
+    members = round_up(layout.members, quantum)
+    check_fits_in_memory(
+        _IN_FLIGHT * result_bytes(members, spec),
+        f"{_IN_FLIGHT} chunks of {members} points x {format_bytes(result_bytes(1, spec))} "
+        "held at once",
+        advice="use a smaller chunk_size (--chunk-size) or fewer samples",
+    )
+
+
+def _streamed(grid, kernel, spec, path, sweep, labels, chunk, devices, resume, worker, quiet, desc):
+    """A sweep into the Zarr store `path` (module docstring): this process's share of
+    its missing chunks, written as they finish; the store's arrays."""
+    from .zarr_store import ZarrStore
+
+    n_processes, process = jax.process_count(), jax.process_index()
+    if worker is not None and n_processes > 1:
+        raise InputError("worker=(i, n) and jax.distributed are two ways to share a sweep; use one")
+    quantum = len(devices) * LANES
+    store = ZarrStore(path)
+    opening = dict(
+        sweep=sweep,
+        layout=aligned_layout(grid.shape, chunk),
+        labels=labels,
+        coords=dict(grid.axes),
+        spec=spec,
+        resume=resume,
+        worker=worker is not None,
+    )
+    _check_streamed_memory(opening["layout"], spec, quantum)
+    try:
+        if process == 0:
+            finished = store.open(**opening)
+        if n_processes > 1:
+            _in_step(_sync, "jaxpend-store-made")  # process 0 made it, or refused
+            if process:
+                finished = store.open(**opening, process=process)
+        layout = store.layout
+        _check_streamed_memory(layout, spec, quantum)
+        executor = ChunkExecutor(
+            grid, kernel, spec, round_up(layout.members, quantum), devices, layout
+        )
+        share, shares = worker if worker is not None else (process, n_processes)
+        mine = [i for i in range(layout.n_chunks) if i % shares == share]
+        others = [i for i in range(layout.n_chunks) if i % shares != share and i not in finished]
+        if not (resume and worker is not None):
+            others = []
+
+        def size(i):
+            start, stop = executor.bounds(i)
+            return stop - start
+
+        progress = Progress(
+            sum(size(i) for i in (*mine, *others)),
+            desc,
+            quiet,
+            initial=sum(size(i) for i in mine if i in finished),
+        )
+        # The others' chunks last, each only if no one has finished it meanwhile.
+        todo = itertools.chain(
+            (i for i in mine if i not in finished), (i for i in others if not store.done(i))
+        )
+        try:
+            executor.run(todo, None, store, progress)
+        finally:
+            progress.close()
+        if n_processes > 1:
+            _in_step(_sync, "jaxpend-store-done")
+    finally:
+        store.close()
+    return store.arrays(spec)

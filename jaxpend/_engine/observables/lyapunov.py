@@ -14,13 +14,15 @@ __all__ = ["Lyapunov"]
 class Lyapunov(Observable):
     """The tangent-space Lyapunov spectrum over the pass's window (Benettin et al. 1980).
 
-    - `spectrum` (k,): exponents in 1/s, sorted descending; `lambda_max` its first.
+    - `spectrum` (k,): exponents in 1/s, sorted descending; `lambda_max` its first, and
+      with `second` (False) `lambda_2` its second (where k >= 2).
     `k`: number of exponents (None: the state's dimension, the full spectrum).
     `renormalize_every`: drive periods between Gram-Schmidt steps (1).
     """
 
     k: int | None = None
     renormalize_every: int = 1
+    second: bool = False
 
     def __post_init__(self):
         if self.k is not None and (isinstance(self.k, bool) or int(self.k) != self.k or self.k < 1):
@@ -38,7 +40,10 @@ class Lyapunov(Observable):
 
     def outputs(self, kernel):
         k = self.tangents(kernel)
-        return {"lambda_max": ((), kernel.dtype), "spectrum": ((k,), kernel.dtype)}
+        spec = {"lambda_max": ((), kernel.dtype), "spectrum": ((k,), kernel.dtype)}
+        if self.second and k >= 2:
+            spec["lambda_2"] = ((), kernel.dtype)
+        return spec
 
     def compute(self, record, kernel, model):
         dtype = record.log_stretch.dtype
@@ -51,4 +56,7 @@ class Lyapunov(Observable):
             record.log_stretch / jnp.broadcast_to(seconds, record.log_stretch.shape[1:])[None]
         )
         spectrum = -jnp.sort(-jnp.moveaxis(exponents, 0, -1), axis=-1)
-        return {"lambda_max": spectrum[..., 0], "spectrum": spectrum}
+        out = {"lambda_max": spectrum[..., 0], "spectrum": spectrum}
+        if self.second and spectrum.shape[-1] >= 2:
+            out["lambda_2"] = spectrum[..., 1]
+        return out
