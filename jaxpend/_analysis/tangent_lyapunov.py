@@ -69,7 +69,8 @@ class LyapunovSpectrum(eqx.Module):
       components for a 2-component state.
     - `status`: (*batch) per-member status (see `jaxpend.STATUS_NAMES`); a failed member
       has NaN exponents.
-    - `precision`: "float64" or "float32".
+    - `precision`: "float64" or "float32"; `provenance`: the settings, as (name, value)
+      pairs (transient, periods, renormalize_every, steps_per_period, solver).
     """
 
     exponents: Float[Array, "*batch k"]
@@ -77,6 +78,78 @@ class LyapunovSpectrum(eqx.Module):
     ys: Float[Array, "*batch samples n"]
     status: Int[Array, "*batch"]
     precision: str = eqx.field(static=True)
+    provenance: tuple = eqx.field(static=True, default=())
+
+    def arrays(self, model=None, *, axes=None) -> dict:
+        """The spectrum as numpy arrays, with the description of their Dataset: the
+        `exponents` over (*batch, `exponent`), `history` over (*batch, `period`,
+        `exponent`), the samples `ys` over (*batch, `sample`, `component`), `status`.
+        `model` and `axes` name the batch's axes as in `Simulation.to_xarray`."""
+        from .._core.labelled import attach, describe, field_attrs, variable
+        from .._core.status import STATUS_ATTRS
+        from .._integration.labels import batch_axes
+
+        status = np.asarray(self.status)
+        batch = batch_axes(status.shape, model=model, axes=axes)
+        dims, shape = list(batch.dims), batch.shape
+        exponents = np.asarray(self.exponents)
+        arrays = {
+            "exponents": exponents.reshape((*shape, exponents.shape[-1])),
+            "status": status.reshape(shape),
+            **batch.arrays(),
+        }
+        rate = {"units": "1/s"}
+        variables = {
+            "exponents": variable(
+                [*dims, "exponent"], {"long_name": "Lyapunov spectrum, descending", **rate}
+            ),
+            "status": variable(dims, STATUS_ATTRS),
+        }
+        coords = batch.labels()
+        if self.history is not None:
+            history = np.asarray(self.history)
+            arrays["history"] = history.reshape((*shape, *history.shape[-2:]))
+            variables["history"] = variable(
+                [*dims, "period", "exponent"],
+                {"long_name": "running estimate after each drive period", **rate},
+            )
+        ys = np.asarray(self.ys)
+        if ys.shape[-2]:
+            names = tuple(getattr(model, "state_names", ()) or ()) if model is not None else ()
+            names = (
+                names
+                if len(names) == ys.shape[-1]
+                else tuple(f"y{i + 1}" for i in range(ys.shape[-1]))
+            )
+            units = dict(getattr(model, "units", {}) or {}) if model is not None else {}
+            arrays["ys"] = ys.reshape((*shape, *ys.shape[-2:]))
+            variables["ys"] = variable(
+                [*dims, "sample", "component"], {"long_name": "stroboscopic states"}
+            )
+            coords["component"] = variable(
+                ["component"],
+                {"units": [field_attrs(units, n)["units"] for n in names]},
+                values=list(names),
+            )
+        attrs = {
+            "model": type(model).__name__ if model is not None else None,
+            "precision": self.precision,
+            **batch.fixed,
+            **dict(self.provenance),
+        }
+        return attach(
+            arrays,
+            describe(result="LyapunovSpectrum", variables=variables, coords=coords, attrs=attrs),
+        )
+
+    def to_xarray(self, model=None, *, axes=None):
+        """The spectrum as an `xarray.Dataset` (see `arrays`).
+
+        **Raises:** `MissingExtraError` without the extra `jaxpend[xarray]`.
+        """
+        from .._core.labelled import to_dataset
+
+        return to_dataset(self.arrays(model, axes=axes))
 
     @property
     def lambda_max(self) -> Float[Array, "*batch"]:
@@ -174,8 +247,20 @@ def tangent_lyapunov(
         solver,
         steps_per_period,
     )
+    provenance = (
+        ("transient", int(transient)),
+        ("periods", int(periods)),
+        ("renormalize_every", int(renormalize_every)),
+        ("steps_per_period", int(steps_per_period)),
+        ("solver", "Dopri8" if solver is DEFAULT_SOLVER else type(solver).__name__),
+    )
     return LyapunovSpectrum(
-        exponents=exponents, history=estimates, ys=ys, status=status, precision=precision
+        exponents=exponents,
+        history=estimates,
+        ys=ys,
+        status=status,
+        precision=precision,
+        provenance=provenance,
     )
 
 

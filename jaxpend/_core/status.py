@@ -6,6 +6,13 @@ STATUS_MAX_STEPS = 2  # an adaptive solve ran out of steps (or the solver report
 
 STATUS_NAMES = {STATUS_OK: "ok", STATUS_NONFINITE: "non-finite", STATUS_MAX_STEPS: "max_steps"}
 
+# The status variable's attributes in a result's Dataset (CF's flag convention).
+STATUS_ATTRS = {
+    "long_name": "member status",
+    "flag_values": sorted(STATUS_NAMES),
+    "flag_meanings": " ".join(STATUS_NAMES[k].replace("-", "_") for k in sorted(STATUS_NAMES)),
+}
+
 
 def status_of(finite, failed=None):
     """The status per member: non-finite where not `finite`, max_steps where `failed`."""

@@ -13,15 +13,9 @@ chunk, so both give the same Dataset. No JAX here.
 from collections.abc import Mapping
 
 from .._core.labelled import describe, field_attrs, variable
-from .._core.status import STATUS_NAMES
+from .._core.status import STATUS_ATTRS
 
-__all__ = ["sweep_labels", "output_dims", "axis_attrs", "STATUS_ATTRS"]
-
-STATUS_ATTRS = {
-    "long_name": "member status",
-    "flag_values": sorted(STATUS_NAMES),
-    "flag_meanings": " ".join(STATUS_NAMES[k].replace("-", "_") for k in sorted(STATUS_NAMES)),
-}
+__all__ = ["sweep_labels", "output_dims", "axis_attrs"]
 
 _SCALARS = {
     "period": {"long_name": "stroboscopic period (0: none found)", "units": "drive periods"},

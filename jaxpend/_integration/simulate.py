@@ -45,7 +45,9 @@ class Simulation(eqx.Module):
     - `stats`: dict with `num_steps`, shape batch.
     - `status`: int per member, shape batch: 0 ok, 1 non-finite, 2 max_steps reached
       (see `jaxpend.STATUS_NAMES`). Failed members hold NaN; the others are untouched.
-    - `precision`: "float64" or "float32".
+    - `precision`: "float64" or "float32"; `provenance`: how it was computed, as
+      (name, value) pairs (`solver`, `steps_per_period` or `stepsize_controller`), for
+      the Dataset's attributes.
     """
 
     ts: Float[Array, " n_save"]
@@ -53,6 +55,30 @@ class Simulation(eqx.Module):
     stats: dict
     status: Int[Array, "*batch"]
     precision: str = eqx.field(static=True)
+    provenance: tuple = eqx.field(static=True, default=())
+
+    def arrays(self, model=None, *, axes=None) -> dict:
+        """The trajectories as numpy arrays, as `jaxpend simulate` writes them, with the
+        description of their Dataset (see `to_xarray`)."""
+        from .labels import simulation_arrays
+
+        return simulation_arrays(self, model, axes=axes)
+
+    def to_xarray(self, model=None, *, axes=None):
+        """The trajectories as an `xarray.Dataset`: `ys` over (*batch, `time`,
+        `component`), `status` over the batch.
+
+        **Arguments:** `model`: the model simulated (its units; each batch axis along
+        which one parameter varies is named after it, with its values, and the scalar
+        parameters are attributes); `axes`: the batch's axes {name: values} in order
+        instead (a flat batch of their product is reshaped to them). Without either
+        the batch axes are `member` (`member_0`, ...).
+
+        **Raises:** `MissingExtraError` without the extra `jaxpend[xarray]`.
+        """
+        from .._core.labelled import to_dataset
+
+        return to_dataset(self.arrays(model, axes=axes))
 
 
 def initial_state(y0, dtype=None, n: int = 2) -> Array:
@@ -266,13 +292,26 @@ def simulate(
         method,
         spread,
     )
+    if adaptive:
+        c = stepsize_controller
+        control = (
+            f"{type(c).__name__}(rtol={getattr(c, 'rtol', None)}, atol={getattr(c, 'atol', None)})"
+        )
+        how = (("solver", type(solver).__name__), ("stepsize_controller", control))
+    else:
+        how = (("solver", _solver_name(solver)), ("steps_per_period", int(steps_per_period)))
     return Simulation(
         ts=jnp.asarray(save_ts, dtype),
         ys=ys,
         stats={"num_steps": num_steps},
         status=status,
         precision=precision,
+        provenance=how,
     )
+
+
+def _solver_name(solver) -> str:
+    return "Dopri8" if solver is None or isinstance(solver, Dopri8) else type(solver).__name__
 
 
 def _is_adaptive(controller) -> bool:

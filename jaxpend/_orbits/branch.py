@@ -6,6 +6,9 @@ import dataclasses
 
 import numpy as np
 
+from .._core.labelled import attach, to_dataset
+from .labels import branch_labels
+
 __all__ = ["Branch", "BifurcationEvent", "EVENT_KINDS"]
 
 
@@ -59,7 +62,8 @@ class Branch:
       modulus; `stable`: (N,) bool.
     - `events`: the located bifurcations, in branch order.
     - `complete`: the branch reached `stop`; else `message` says what stopped it, where.
-    - `state_names`: the model's state components.
+    - `state_names`: the model's state components; `fixed`: the other parameters.
+    - `provenance`: how it was computed (`labels.provenance`), for its Dataset.
     """
 
     parameter: str
@@ -74,11 +78,21 @@ class Branch:
     message: str
     state_names: tuple[str, ...]
     fixed: dict
+    provenance: dict = dataclasses.field(default_factory=dict)
+
+    def to_xarray(self):
+        """The branch as an `xarray.Dataset`: along `point`, the continued parameter as
+        a coordinate, states, points (`phase`, `component`), multipliers, stability;
+        the events along `event`; period, completeness and settings as attributes.
+
+        **Raises:** `MissingExtraError` without the extra `jaxpend[xarray]`.
+        """
+        return to_dataset(self.arrays())
 
     def arrays(self) -> dict:
-        """The branch as the npz dict the CLI writes."""
+        """The branch as the npz dict the CLI writes (with its Dataset's description)."""
         kinds = np.array([EVENT_KINDS.index(e.kind) for e in self.events], np.int32)
-        return {
+        out = {
             "parameter": np.array(self.parameter),
             "period": np.array(self.period),
             "values": self.values,
@@ -98,6 +112,7 @@ class Branch:
             "reason": np.array(self.reason),
             **{name: np.array(value) for name, value in self.fixed.items()},
         }
+        return attach(out, branch_labels(self))
 
     @property
     def reason(self) -> str:

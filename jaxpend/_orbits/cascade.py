@@ -25,11 +25,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._core.errors import ConvergenceError, InputError
+from .._core.labelled import attach, to_dataset
 from .._integration.stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD
 from ..models._base import state_names_of
 from .branch import BifurcationEvent, Branch
 from .continuation import check_parameter, continue_orbit, make_branch, march
 from .corrector import _e_last, _Setup, _solve
+from .labels import cascade_labels, provenance
 from .shooting import (
     _check_scalar_model,
     _transient,
@@ -73,28 +75,44 @@ class Cascade:
     complete: bool
     message: str
     feigenbaum: float = FEIGENBAUM_DELTA
+    provenance: dict = dataclasses.field(default_factory=dict)
 
     @property
     def reason(self) -> str:
         """Why the cascade stopped early ("" when it is complete)."""
         return "" if self.complete else self.message
 
+    def to_xarray(self):
+        """The cascade as an `xarray.Dataset`: the doublings along `doubling` (period,
+        parameter value, state, multipliers), the ratios along `ratio`, Feigenbaum's
+        delta, completeness and settings as attributes.
+
+        **Raises:** `MissingExtraError` without the extra `jaxpend[xarray]`.
+        """
+        return to_dataset(self.arrays())
+
     def arrays(self) -> dict:
-        """Everything as numpy arrays, for `np.savez` (one row per located doubling)."""
+        """Everything as numpy arrays, for `np.savez` (one row per located doubling),
+        with the Dataset's description."""
         k = len(self.points)
-        n = len(self.points[0].state) if k else 0
-        return {
-            "parameter": np.array(self.parameter),
-            "period": np.array([e.period for e in self.points], np.int32),
-            "value": np.array([e.value for e in self.points], float),
-            "state": np.array([e.state for e in self.points], float).reshape(k, n),
-            "multipliers": np.array([e.multipliers for e in self.points], complex).reshape(k, n),
-            "delta": self.delta,
-            "feigenbaum": np.array(self.feigenbaum),
-            "complete": np.array(self.complete),
-            "message": np.array(self.message),
-            "reason": np.array(self.reason),
-        }
+        n = len(self.points[0].state) if k else len(self.provenance.get("state_names", ()))
+        return attach(
+            {
+                "parameter": np.array(self.parameter),
+                "period": np.array([e.period for e in self.points], np.int32),
+                "value": np.array([e.value for e in self.points], float),
+                "state": np.array([e.state for e in self.points], float).reshape(k, n),
+                "multipliers": np.array([e.multipliers for e in self.points], complex).reshape(
+                    k, n
+                ),
+                "delta": self.delta,
+                "feigenbaum": np.array(self.feigenbaum),
+                "complete": np.array(self.complete),
+                "message": np.array(self.message),
+                "reason": np.array(self.reason),
+            },
+            cascade_labels(self),
+        )
 
     def to_json(self) -> dict:
         return {
@@ -228,6 +246,9 @@ def cascade(
         raise InputError(f"y0 must be a finite state of shape ({n},), got {y0.shape}")
     model = with_parameter(model, parameter, jnp.asarray(float(start)))
     steps = int(steps_per_period)
+    made = provenance(
+        model, solver=solver, steps_per_period=steps, transient=int(transient), tol=tol, t0=t0
+    )
     y, period = attractor_orbit(model, y0, int(transient), solver, steps, t0)
     where = f"{parameter}={start:g}"
     if period is None:
@@ -239,6 +260,7 @@ def cascade(
             False,
             f"the attractor at {where} is not periodic (no period <= 64 after "
             f"{transient} periods): start the cascade where the attractor is periodic",
+            provenance=made,
         )
     setup = _Setup(model, parameter, period, tol, solver, steps, t0)
     x, ok, _, _, tangent = _solve(setup, np.append(y, start), _e_last(n), 30)
@@ -250,6 +272,7 @@ def cascade(
             (),
             False,
             f"Newton's method did not converge on the period-{period} attractor at {where}",
+            provenance=made,
         )
     if math.copysign(1.0, tangent[n]) != math.copysign(1.0, stop - start):
         tangent = -tangent
@@ -318,6 +341,7 @@ def cascade(
         branches=tuple(branches),
         complete=complete,
         message=message,
+        provenance=made,
     )
 
 

@@ -39,6 +39,7 @@ from .._integration.stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD
 from ..models._base import parameter_names, state_names_of
 from .branch import EVENT_KINDS, BifurcationEvent, Branch
 from .corrector import _e_last, _locate, _Setup, _solve, second_compound
+from .labels import provenance
 from .search import PeriodicOrbit
 from .shooting import _check_scalar_model, angle_mask, orbit_points, require_float64
 
@@ -244,6 +245,9 @@ def make_branch(setup, xs, mus, events, complete, message):
         message=message,
         state_names=state_names_of(model),
         fixed=fixed,
+        provenance=provenance(
+            model, solver=setup.solver, steps_per_period=setup.steps, tol=setup.tol, t0=setup.t0
+        ),
     )
 
 

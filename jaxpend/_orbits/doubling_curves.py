@@ -17,10 +17,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._core.errors import InputError
+from .._core.labelled import attach, to_dataset
 from .._integration.stepping import DEFAULT_SOLVER, DEFAULT_STEPS_PER_PERIOD
 from ..models._base import state_names_of
 from .continuation import check_parameter
 from .corrector import corrector, locate, test_function
+from .labels import curves_labels, provenance
 from .shooting import (
     _check_scalar_model,
     _residual,
@@ -53,9 +55,11 @@ class DoublingCurves:
     periods: np.ndarray
     located: np.ndarray
     message: str
+    provenance: dict = dataclasses.field(default_factory=dict)
 
     def arrays(self) -> dict:
-        return {
+        """Everything as numpy arrays, for `np.savez`, with the Dataset's description."""
+        out = {
             "parameter": np.array(self.parameter),
             "over": np.array(self.over),
             self.over: self.values,
@@ -63,6 +67,14 @@ class DoublingCurves:
             "periods": self.periods,
             "located": self.located,
         }
+        return attach(out, curves_labels(self))
+
+    def to_xarray(self):
+        """The curves as an `xarray.Dataset` over (`level`, the second parameter).
+
+        **Raises:** `MissingExtraError` without the extra `jaxpend[xarray]`.
+        """
+        return to_dataset(self.arrays())
 
 
 def _member_models(model, over, values):
@@ -325,4 +337,13 @@ def doubling_curves(
     message = ", ".join(
         f"level {k + 1}: {int(located[k].sum())} of {m} located" for k in range(int(levels))
     )
-    return DoublingCurves(parameter, over, values, curves, period_out, located, message)
+    made = provenance(
+        model,
+        solver=solver,
+        steps_per_period=steps,
+        transient=int(transient),
+        tol=tol,
+        t0=t0,
+        levels=int(levels),
+    )
+    return DoublingCurves(parameter, over, values, curves, period_out, located, message, made)

@@ -150,9 +150,40 @@ class OrbitSearch:
     converged: tuple[int, ...]
     complete: bool
     message: str
+    provenance: dict = dataclasses.field(default_factory=dict)
 
     def to_json(self) -> dict:
         return {"orbits": [orbit.to_json() for orbit in self.orbits], "message": self.message}
+
+    def arrays(self) -> dict:
+        """The orbits as the npz `jaxpend orbits` writes (one row per orbit), with the
+        Dataset's description."""
+        from .._core.labelled import attach
+        from .labels import search_labels
+
+        k, n = len(self.orbits), len(self.provenance.get("state_names", ())) or None
+        if n is None:
+            n = len(self.orbits[0].state) if k else 0
+        windings = [o.winding for o in self.orbits]
+        width = max((len(w) for w in windings), default=0)
+        out = {
+            "period": np.array([o.period for o in self.orbits], np.int32),
+            "winding": np.array(windings, np.int32).reshape(k, width),
+            "state": np.array([o.state for o in self.orbits], float).reshape(k, n),
+            "multipliers": np.array([o.multipliers for o in self.orbits], complex).reshape(k, n),
+            "stable": np.array([o.stable for o in self.orbits], bool),
+            "message": np.array(self.message),
+        }
+        return attach(out, search_labels(self))
+
+    def to_xarray(self):
+        """The orbits as an `xarray.Dataset` along `orbit`.
+
+        **Raises:** `MissingExtraError` without the extra `jaxpend[xarray]`.
+        """
+        from .._core.labelled import to_dataset
+
+        return to_dataset(self.arrays())
 
 
 def _seed_grid(model, count, transient, solver, steps, t0):
@@ -303,12 +334,22 @@ def find_orbits(
         summary = ", ".join(f"{c} of period {p}" for p, c in sorted(counts.items()))
         stable = sum(o.stable for o in orbits)
         message = f"{len(orbits)} orbits ({summary}; {stable} stable) {where}"
+    from .labels import provenance
+
     return OrbitSearch(
         orbits=tuple(orbits),
         seeds=len(seed_states),
         converged=tuple(converged),
         complete=bool(orbits),
         message=message,
+        provenance=provenance(
+            model,
+            solver=solver,
+            steps_per_period=steps_per_period,
+            max_period=int(max_period),
+            transient=int(transient),
+            tol=tol,
+        ),
     )
 
 

@@ -138,6 +138,7 @@ def main(argv=None) -> int:
         parser = build_parser(model_name)
         args, extras = parser.parse_known_args(words)  # argparse itself exits 2 on bad flags
         _refuse_other_models_flags(parser, words, extras, model_name)
+        args._argv = words  # the command line, for the results' attributes
         if argv is None:  # a real command line (not a call from Python): cache XLA programs
             from ._compile_cache import enable_compile_cache
 

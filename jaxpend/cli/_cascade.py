@@ -12,9 +12,11 @@ from .._orbits.options import (
 from ._common import (
     add_option_flags,
     add_output_flags,
+    check_out,
     check_writable,
     positive_int,
     print_json,
+    with_command,
 )
 from ._continue import add_range_model_flags, add_zoom_flag, continued_range, sampled_diagram
 from ._failures import report_partial
@@ -71,9 +73,10 @@ def add_parser(subparsers, model_name):
 def run(args) -> int:
     name, start, stop, spec = continued_range(args, "cascade", grid_allowed=1)
     require_float64_flag(args, "cascade")
-    for flag, path in (("--out", args.out), ("--plot", args.plot)):
-        if path is not None:
-            check_writable(path, flag)
+    if args.out is not None:
+        check_out(args.out)
+    if args.plot is not None:
+        check_writable(args.plot, "--plot")
     model, y0 = model_at(args, spec, **{name: start})
     if spec.axes:
         return _curves(args, model, y0, name, start, stop, spec)
@@ -81,7 +84,7 @@ def run(args) -> int:
 
 
 def _cascade(args, model, y0, name, start, stop) -> int:
-    from .._core.files import save_npz_atomic
+    from .._engine.result_files import write_result
     from .._orbits.cascade import cascade, extended_branches
 
     levels = args.levels or signature_defaults("cascade", "cascade")["levels"]
@@ -96,7 +99,7 @@ def _cascade(args, model, y0, name, start, stop) -> int:
         steps_per_period=args.steps_per_period,
     )
     if args.out is not None:
-        save_npz_atomic(args.out, result.arrays())
+        write_result(args.out, with_command(result.arrays(), args))
     _print_cascade(args, result, name, start, stop)
     if args.plot is not None and result.branches:
         from ..plot._branch import plot_branch
@@ -130,7 +133,7 @@ def _print_cascade(args, result, name, start, stop) -> None:
 
 
 def _curves(args, model, y0, name, start, stop, spec) -> int:
-    from .._core.files import save_npz_atomic
+    from .._engine.result_files import write_result
     from .._orbits.doubling_curves import doubling_curves
 
     ((over, values),) = spec.axes.items()
@@ -149,7 +152,7 @@ def _curves(args, model, y0, name, start, stop, spec) -> int:
         steps_per_period=args.steps_per_period,
     )
     if args.out is not None:
-        save_npz_atomic(args.out, curves.arrays())
+        write_result(args.out, with_command(curves.arrays(), args))
     if args.plot is not None:
         from ..plot._branch import plot_doubling_curves
 

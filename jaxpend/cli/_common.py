@@ -44,6 +44,9 @@ __all__ = [
     "positive_int",
     "add_force_flag",
     "check_run_time",
+    "check_out",
+    "command_attrs",
+    "with_command",
 ]
 
 
@@ -407,3 +410,32 @@ def check_run_time(args, *, members, periods, steps_per_period, companions=0, fl
         )
     except ValueError as error:
         raise UsageError(str(error)) from None
+
+
+def check_out(path: str, *, streamed: bool = False) -> str:
+    """Refuse, before any work, an --out that cannot be written in its format (a missing
+    extra, an existing store, an unwritable place); return the format."""
+    from .._engine.result_files import check_output
+
+    kind = check_output(path, streamed=streamed)
+    check_writable(path, directory=kind == "zarr")
+    return kind
+
+
+def command_attrs(args) -> dict:
+    """The Dataset attribute naming the command line that made a result."""
+    import shlex
+
+    words = getattr(args, "_argv", None)
+    return {} if words is None else {"command": shlex.join(["jaxpend", *words])}
+
+
+def with_command(arrays: dict, args) -> dict:
+    """A result's arrays with the command line among its Dataset's attributes."""
+    from .._core.labelled import attach, schema_of
+
+    schema = schema_of(arrays)
+    if schema is not None:
+        schema["attrs"].update(command_attrs(args))
+        attach(arrays, schema)
+    return arrays

@@ -14,8 +14,10 @@ from ._common import (
     add_model_flags,
     add_option_flags,
     add_output_flags,
+    check_out,
     check_writable,
     print_json,
+    with_command,
 )
 from ._failures import report_partial
 from ._orbits import model_at, require_float64_flag
@@ -194,10 +196,11 @@ def sampled_diagram(model, name, start, stop, points, y0, steps):
 def run(args) -> int:
     name, start, stop, spec = continued_range(args, "continue")
     require_float64_flag(args, "continue")
-    for flag, path in (("--out", args.out), ("--plot", args.plot)):
-        if path is not None:
-            check_writable(path, flag)
-    from .._core.files import save_npz_atomic
+    if args.out is not None:
+        check_out(args.out)
+    if args.plot is not None:
+        check_writable(args.plot, "--plot")
+    from .._engine.result_files import write_result
     from .._orbits.continuation import continue_orbit
 
     model, y0 = model_at(args, spec, **{name: start})
@@ -217,7 +220,7 @@ def run(args) -> int:
         steps_per_period=args.steps_per_period,
     )
     if args.out is not None:
-        save_npz_atomic(args.out, branch.arrays())
+        write_result(args.out, with_command(branch.arrays(), args))
     _print_branch(args, branch, name)
     if args.plot is not None:
         from ..plot._branch import plot_branch

@@ -73,6 +73,8 @@ def _kept_chunks(args) -> str:
     from ._sweep_command import checkpoint_dir
 
     directory = checkpoint_dir(args)
+    if directory is None:  # a .zarr store: its own checkpoint
+        return _kept_in_store(args.out)
     try:
         chunks = [n for n in os.listdir(directory) if n.startswith("chunk-")]
     except OSError:
@@ -82,6 +84,18 @@ def _kept_chunks(args) -> str:
     return (
         f"; {len(chunks)} finished chunk{'s are' if len(chunks) != 1 else ' is'} kept in "
         f"{directory!r}: rerun the same command with --resume to continue"
+    )
+
+
+def _kept_in_store(path) -> str:
+    done = os.path.join(path, "_jaxpend", "done")
+    try:
+        count = len(os.listdir(done))
+    except OSError:
+        return ""
+    return (
+        f"; {count} finished chunk{'s are' if count != 1 else ' is'} in the store {path!r}: "
+        "rerun the same command with --resume to continue"
     )
 
 

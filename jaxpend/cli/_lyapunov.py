@@ -19,8 +19,9 @@ from ._common import (
     add_model_flags,
     add_option_flags,
     add_output_flags,
+    check_out,
     check_run_time,
-    check_writable,
+    command_attrs,
     given_options,
     print_json,
 )
@@ -80,9 +81,10 @@ def _grid_settings(args, spec):
         **given_options(args, ["chunk_size", "resume"]),
     }
     if args.out is not None:
-        from ._sweep_command import checkpoint_dir
+        from ._sweep_command import checkpoint_dir, stream_settings
 
         given["checkpoint"] = checkpoint_dir(args)
+        given.update(stream_settings(args))
     elif args.resume or args.checkpoint:
         raise UsageError("--resume and --checkpoint need --out (the grid's npz)")
     try:
@@ -148,7 +150,7 @@ def run(args) -> int:
             f"({_flag_list(spec.axes)}) use --method tangent"
         )
     if args.out is not None:
-        check_writable(args.out)
+        check_out(args.out, streamed=bool(spec.axes))
     if not (np.isfinite(args.d0) and 0 < args.d0 < 1e-2):
         raise UsageError(f"--d0 must be in (0, 1e-2), got {args.d0}")
     # The paper's pair saturates at the attractor's size within ~300 s, after which a
@@ -181,7 +183,11 @@ def _run_grid(args, spec) -> int:
     from ._sweep_command import finish_sweep
 
     grid = spec.grid(args)
-    result = ask(LYAPUNOV_MAP, grid, settings)
+    result = ask(LYAPUNOV_MAP, grid, settings, attrs=command_attrs(args))
+    if settings.store is not None:
+        result = result.loaded() if result.complete else result
+        print(f"wrote {args.out}: lambda_max {result.lambda_max.shape} (tangent)")
+        return 0
     failures = result.failures()
     if args.out is not None:
         finish_sweep(args, "lyapunov", result.arrays(), settings.checkpoint, failures=failures)
@@ -213,8 +219,8 @@ def _run_grid(args, spec) -> int:
 
 def _run_point(args, spec) -> int:
     """One point, by the chosen estimator."""
-    from .._core.files import save_npz_atomic
     from .._core.status import STATUS_OK
+    from .._engine.result_files import write_result
 
     grid = spec.grid(args)
     lam, spectrum, status = compute(
@@ -244,7 +250,7 @@ def _run_point(args, spec) -> int:
         if spectrum is not None:
             arrays["spectrum"] = spectrum
         arrays.update({name: np.asarray(value) for name, value in grid.fixed.items()})
-        save_npz_atomic(args.out, arrays)
+        write_result(args.out, _labelled_point(arrays, grid, args))
     if args.json:
         paper = args.method == "paper"
         summary = {
@@ -284,3 +290,34 @@ def _print_table(grid, lam, spectrum):
         if flat_spec is not None:
             row += [f"{flat_spec[i, 1]:12.6f}", f"{flat_spec[i].sum():12.6f}"]
         print("  ".join(row))
+
+
+def _labelled_point(arrays, grid, args) -> dict:
+    """One point's arrays with their Dataset's description: `lambda_max` and `status`
+    scalars, `spectrum` along `exponent`; method, settings and the point as attributes."""
+    from .._core.labelled import attach, describe, variable
+    from .._core.status import STATUS_ATTRS
+
+    variables = {
+        "lambda_max": variable([], {"long_name": "largest Lyapunov exponent", "units": "1/s"}),
+        "status": variable([], STATUS_ATTRS),
+    }
+    if "spectrum" in arrays:
+        variables["spectrum"] = variable(
+            ["exponent"], {"long_name": "Lyapunov spectrum, descending", "units": "1/s"}
+        )
+    attrs = {
+        "model": grid.model_name,
+        "method": args.method,
+        "precision": args.precision,
+        "steps_per_period": args.steps_per_period,
+        **(
+            {"t1": args.t1}
+            if args.method == "paper"
+            else {"periods": args.periods, "transient": args.transient}
+        ),
+        **({"d0": args.d0} if args.method == "two-trajectory" else {}),
+        **grid.fixed,
+        **command_attrs(args),
+    }
+    return attach(arrays, describe(result="Lyapunov", variables=variables, attrs=attrs))

@@ -10,8 +10,9 @@ from ._common import (
     add_model_flags,
     add_option_flags,
     add_output_flags,
-    check_writable,
+    check_out,
     print_json,
+    with_command,
 )
 
 __all__ = ["add_parser", "run", "model_at", "require_float64_flag"]
@@ -38,7 +39,9 @@ def add_parser(subparsers, model_name):
     )
     add_option_flags(parser, ["steps_per_period"])
     add_output_flags(
-        parser, out_help="npz file: period, winding, state, multipliers (complex), stable"
+        parser,
+        out_help="output: period, winding, state, multipliers (complex), stable; .npz, .nc or "
+        ".zarr",
     )
     parser.set_defaults(func=run)
 
@@ -75,8 +78,8 @@ def run(args) -> int:
         )
     require_float64_flag(args, "orbits")
     if args.out is not None:
-        check_writable(args.out)
-    from .._core.files import save_npz_atomic
+        check_out(args.out)
+    from .._engine.result_files import write_result
     from .._orbits.search import find_orbits
 
     model, _ = model_at(args, spec)
@@ -90,7 +93,7 @@ def run(args) -> int:
         steps_per_period=args.steps_per_period,
     )
     if args.out is not None:
-        save_npz_atomic(args.out, _arrays(search, len(spec.info.state_names)))
+        write_result(args.out, with_command(search.arrays(), args))
     if args.json:
         summary = search.to_json()
         summary["complete"] = search.complete
@@ -100,20 +103,6 @@ def run(args) -> int:
     if not search.complete:  # nothing was found: a failed search, not a partial one
         raise ConvergenceError(search.message)
     return 0
-
-
-def _arrays(search, n):
-    k = len(search.orbits)
-    windings = [o.winding for o in search.orbits]
-    width = max((len(w) for w in windings), default=0)
-    return {
-        "period": np.array([o.period for o in search.orbits], np.int32),
-        "winding": np.array(windings, np.int32).reshape(k, width),
-        "state": np.array([o.state for o in search.orbits], float).reshape(k, n),
-        "multipliers": np.array([o.multipliers for o in search.orbits], complex).reshape(k, n),
-        "stable": np.array([o.stable for o in search.orbits], bool),
-        "message": np.array(search.message),
-    }
 
 
 def _print_table(search, state_names):

@@ -12,7 +12,8 @@ from ._common import (
     add_model_flags,
     add_option_flags,
     add_output_flags,
-    check_writable,
+    check_out,
+    command_attrs,
     positive_int,
     print_json,
 )
@@ -49,7 +50,10 @@ def add_parser(subparsers, model_name):
     )
     add_option_flags(parser, ["steps_per_period"])
     add_output_flags(
-        parser, out_default="trajectories.npz", out_help="npz file (default trajectories.npz)"
+        parser,
+        out_default="trajectories.npz",
+        out_help="output (default trajectories.npz): .npz, .nc or .zarr (these two need "
+        "jaxpend[xarray])",
     )
     parser.set_defaults(func=run)
 
@@ -57,7 +61,7 @@ def add_parser(subparsers, model_name):
 def run(args) -> int:
     # Every argument is checked before JAX is imported.
     spec = GridSpec(args)
-    check_writable(args.out)
+    check_out(args.out)
     for flag in ("t0", "t1"):
         if not np.isfinite(getattr(args, flag)):
             raise UsageError(f"--{flag} must be finite, got {getattr(args, flag)}")
@@ -86,10 +90,14 @@ def run(args) -> int:
         "held twice while it is computed",
         advice="use fewer points or a smaller --n-save",
     )
-    from .._core.files import Blocks, save_npz_atomic
+    from .._core.files import Blocks
+    from .._core.labelled import attach
     from .._core.status import STATUS_OK
     from .._engine.result import describe_failures
+    from .._engine.result_files import write_result
+    from .._integration.labels import batch_axes, trajectory_labels
     from .._integration.simulate import simulate
+    from ..models._base import state_names_of
 
     controller = None  # constant steps: the path that imports no diffrax
     if args.rtol is not None or args.atol is not None:
@@ -121,7 +129,16 @@ def run(args) -> int:
     }
     arrays.update({name: values for name, values in grid.axes.items()})
     arrays.update({name: np.asarray(value) for name, value in grid.fixed.items()})
-    save_npz_atomic(args.out, arrays)
+    batch = batch_axes(shape, model=grid.model, axes=grid.axes)
+    batch.fixed = dict(grid.fixed)
+    attrs = {"model": grid.model_name, "precision": args.precision, **dict(sol.provenance)}
+    labels = trajectory_labels(
+        batch,
+        state_names=state_names_of(grid.model),
+        units=dict(grid.model.units),
+        attrs={**attrs, **command_attrs(args)},
+    )
+    write_result(args.out, attach(arrays, labels))
     failed = int(np.sum(status != STATUS_OK))
     if failed:
         print(f"jaxpend simulate: {describe_failures(status, grid.axes)}", file=sys.stderr)

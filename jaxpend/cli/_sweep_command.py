@@ -15,18 +15,25 @@ question, then `finish_sweep`: write the npz atomically, only then drop the chec
 - `--resume` continues an interrupted sweep from its checkpoint, `--checkpoint DIR`
   (default: `OUT.partial/` beside `--out`). Finished chunks are kept there until the
   output has been written; a run without `--resume` refuses to overwrite them.
+- `--out` by extension (`_engine/result_files.py`): `.npz` (the default, any other
+  name too), `.nc` netCDF-4, `.zarr` a Zarr store that every chunk is written into as
+  it finishes: the store is its own checkpoint, the result is never held in memory,
+  and `--worker I/N` computes only the I-th of N shares of its chunks, beside the other
+  workers (docs/explorer.md, "Workers"). `.nc` and `.zarr` need `jaxpend[xarray]`.
 - Several processes: see `init_distributed` (docs/explorer.md).
 """
 
 import argparse
 import dataclasses
 import os
+import sys
 from collections.abc import Callable
 
 from .._basins.basins import BASINS
 from .._engine.drivers import BIFURCATION, LYAPUNOV_MAP, PERIOD_MAP
 from .._engine.extras import EXTRAS
 from .._engine.questions import SweepQuestion
+from .._engine.result_files import check_output, output_format
 from .._engine.settings import SweepSettings
 from ._common import (
     GridSpec,
@@ -37,6 +44,7 @@ from ._common import (
     add_output_flags,
     check_run_time,
     check_writable,
+    command_attrs,
     given_options,
     print_json,
 )
@@ -94,9 +102,19 @@ class SweepCommand:
         group.add_argument("--plot", default=None, metavar="PNG", help="also draw the figure")
         for flag, _, text in self._switches():
             group.add_argument(flag, action="store_true", help=text)
+        group.add_argument(
+            "--worker",
+            default=None,
+            metavar="I/N",
+            help="compute only share I of N (0 <= I < N) of the chunks of a .zarr --out, "
+            "beside the other workers (a Slurm array, Dask or Ray tasks, background jobs)",
+        )
         add_force_flag(group)
         add_output_flags(
-            parser, out_default=self.out_default, out_help=f"npz file (default {self.out_default})"
+            parser,
+            out_default=self.out_default,
+            out_help=f"output (default {self.out_default}): .npz, .nc (netCDF-4) or .zarr "
+            "(a Zarr store written chunk by chunk); .nc and .zarr need jaxpend[xarray]",
         )
         parser.set_defaults(func=self.run)
         return parser
@@ -106,10 +124,11 @@ class SweepCommand:
         extras = [(f"--{n.replace('_', '-')}", n, e.help) for n, e in EXTRAS.items()]
         return (*self.options, *(extras if self.question.extras else ()))
 
-    def settings(self, args, checkpoint: str) -> SweepSettings:
+    def settings(self, args, checkpoint: str | None) -> SweepSettings:
         """The one settings record of this run, from the flags given (no JAX)."""
         given = given_options(args, _SETTINGS_FLAGS)
         given.update(checkpoint=checkpoint, precision=args.precision, quiet=args.quiet)
+        given.update(stream_settings(args))
         try:
             return SweepSettings(**{**self.question.settings_defaults(given), **given})
         except ValueError as error:
@@ -138,12 +157,16 @@ class SweepCommand:
         init_distributed()
         from .._engine.questions import ask
 
-        result = ask(self.question, spec.grid(args), settings, **keywords)
+        result = ask(
+            self.question, spec.grid(args), settings, attrs=command_attrs(args), **keywords
+        )
         import jax
 
         if jax.process_index() != 0:
             return 0
         sweep = result.sweep
+        if settings.store is not None:
+            return _report_store(args, self, result, spec)
         finish_sweep(
             args,
             self.name,
@@ -174,20 +197,51 @@ class SweepCommand:
         return 0
 
 
-def checkpoint_dir(args: argparse.Namespace) -> str:
-    """`--checkpoint`, or `OUT.partial` beside the output file."""
+def checkpoint_dir(args: argparse.Namespace) -> str | None:
+    """`--checkpoint`, or `OUT.partial` beside the output file; None for a .zarr store
+    (its own checkpoint)."""
     if getattr(args, "checkpoint", None):
         return args.checkpoint
+    if output_format(args.out) == "zarr":
+        return None
     return os.path.abspath(args.out) + ".partial"
 
 
-def check_sweep_paths(args: argparse.Namespace) -> str:
-    """Refuse unwritable --out, --plot and checkpoint paths before any work; return the
-    checkpoint directory."""
-    check_writable(args.out)
+def stream_settings(args) -> dict:
+    """`store` and `worker` of a .zarr --out (checked: --worker needs one, --checkpoint
+    is the store itself)."""
+    worker = getattr(args, "worker", None)
+    if output_format(args.out) != "zarr":
+        if worker is not None:
+            raise UsageError(
+                f"--worker needs a .zarr --out (the store the workers share), got {args.out!r}"
+            )
+        return {}
+    if getattr(args, "checkpoint", None):
+        raise UsageError(
+            "--checkpoint: a .zarr --out is its own checkpoint; leave --checkpoint out"
+        )
+    if worker is not None:
+        from .._engine.settings import parse_worker
+
+        try:
+            worker = parse_worker(worker)
+        except ValueError as error:
+            raise UsageError(f"--{error}") from None
+    return {"store": args.out, "worker": worker}
+
+
+def check_sweep_paths(args: argparse.Namespace) -> str | None:
+    """Refuse unwritable --out, --plot and checkpoint paths, and a format whose extra is
+    missing, before any work; return the checkpoint directory (None for a .zarr)."""
+    kind = check_output(args.out, streamed=True)
+    check_writable(args.out, directory=kind == "zarr")
     if getattr(args, "plot", None):
         check_writable(args.plot, "--plot")
     directory = checkpoint_dir(args)
+    if directory is None:
+        stream_settings(args)
+        return None
     check_writable(directory, "--checkpoint", directory=True)
     if os.path.abspath(directory) == os.path.abspath(args.out):
         raise UsageError(f"--checkpoint: {directory!r} is the output file; give another path")
@@ -230,15 +284,60 @@ def finish_sweep(
     on stderr."""
     import sys
 
-    from .._core.files import save_npz_atomic
     from .._engine.checkpoint import discard_checkpoint
+    from .._engine.result_files import write_result
 
-    save_npz_atomic(args.out, arrays)
+    write_result(args.out, arrays)
     discard_checkpoint(checkpoint)
     if getattr(args, "plot", None) and plot is not None:
         plot(args.plot)
     if failures:
         print(f"jaxpend {command}: {failures}", file=sys.stderr)
+
+
+def _report_store(args, command, result, spec) -> int:
+    """What a sweep streamed into a store reports: no result in memory, so a line (or
+    JSON) about the store, and the figure from the store read whole."""
+    sweep = result.sweep
+    store = sweep.store
+    done, total = len(store.finished()), store.n_chunks()
+    worker = sweep.settings.worker
+    who = f"worker {worker[0]}/{worker[1]}: " if worker else ""
+    if sweep.complete:
+        failures = sweep.failures()
+        if failures:
+            print(f"jaxpend {command.name}: {failures}", file=sys.stderr)
+        if args.plot:
+            loaded = result if result is not sweep else sweep.loaded()
+            command.plot(loaded, args.plot)
+    if args.json:
+        print_json(
+            {
+                "out": args.out,
+                "plot": args.plot if sweep.complete else None,
+                "model": args.model,
+                "axes": list(spec.axes),
+                "grid_shape": list(spec.shape),
+                "precision": args.precision,
+                "chunks_done": done,
+                "chunks": total,
+                "complete": sweep.complete,
+                "worker": list(worker) if worker else None,
+                "failed": sweep.failed if sweep.complete else None,
+            }
+        )
+    elif sweep.complete:
+        names = ", ".join(sweep.data)
+        print(
+            f"{who}wrote {args.out}: {names} over ({', '.join(spec.axes)}), {total} chunks"
+            + (f"; figure {args.plot}" if args.plot else "")
+        )
+    else:
+        print(
+            f"{who}its chunks are in {args.out}; {done} of {total} chunks are done: the store "
+            "is complete once every worker has finished (or run one with --resume)"
+        )
+    return 0
 
 
 def period_summary(period, rotating=None) -> str:
