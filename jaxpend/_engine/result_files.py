@@ -73,6 +73,11 @@ def write_result(path: str, arrays: dict) -> None:
             if os.path.exists(temporary):
                 os.remove(temporary)
         return
+    # Text (the state components' names) as Zarr's variable-length strings: its
+    # fixed-length ones have no Zarr v3 specification yet.
+    for name, values in dataset.variables.items():
+        if values.dtype.kind == "U":
+            dataset[name] = values.astype(object)
     temporary = tempfile.mkdtemp(dir=directory, prefix=".tmp-", suffix=".zarr")
     try:
         dataset.to_zarr(temporary, mode="w", zarr_format=3, consolidated=False)

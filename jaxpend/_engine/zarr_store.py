@@ -74,6 +74,13 @@ def _fill(name: str, dtype: np.dtype):
     return False if dtype.kind == "b" else 0
 
 
+def _token() -> str:
+    """A name no other writer (process, thread, host) picks."""
+    import secrets
+
+    return f"{socket.gethostname()}-{os.getpid()}-{secrets.token_hex(4)}"
+
+
 def _stamp() -> str:
     started = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
     return f"process {os.getpid()} on {socket.gethostname()}, {started}\n"
@@ -223,7 +230,7 @@ class ZarrStore:
         """Make the skeleton beside the store and rename it into place; False when
         another process's skeleton got there first."""
         zarr = require("zarr")
-        temporary = f"{self.path}.tmp-{socket.gethostname()}-{os.getpid()}"
+        temporary = f"{self.path}.tmp-{_token()}"
         try:
             root = zarr.open_group(temporary, mode="w-", zarr_format=3, attributes=labels["attrs"])
             for name, entry in labels["coords"].items():
@@ -302,7 +309,7 @@ class ZarrStore:
             values = np.asarray(
                 entry["values"] if "values" in entry else arrays[entry.get("key", name)]
             )
-            temporary = os.path.join(self.meta, f"tmp-{name}-{socket.gethostname()}-{os.getpid()}")
+            temporary = os.path.join(self.meta, f"tmp-{name}-{_token()}")
             try:
                 array = zarr.create_array(
                     temporary,
