@@ -160,6 +160,25 @@ def test_download_has_the_cli_keys(server):
         np.testing.assert_array_equal(npz[key], ref[key])
 
 
+def test_download_offers_netcdf_beside_npz(server):
+    """With the extra installed the models say so, and the netCDF download is the
+    window's labelled Dataset: the npz's arrays, with the orbit diagram's dimensions."""
+    pytest.importorskip("xarray")
+    import io
+
+    import jaxpend
+
+    assert get(server, "/api/models")[1]["formats"] == ["npz", "nc"]
+    status, data = get(server, f"/api/download.nc?view=orbit&{ORBIT}", raw=True)
+    assert status == 200
+    import xarray as xr
+
+    ds = xr.open_dataset(io.BytesIO(data), engine="h5netcdf").load()
+    status, npz = get(server, f"/api/download.npz?view=orbit&{ORBIT}", raw=True)
+    expected = jaxpend._core.labelled.to_dataset(np.load(io.BytesIO(npz)))
+    assert ds.identical(expected) and ds.theta.dims == ("A", "sample")
+
+
 def test_a_newer_window_supersedes_the_running_one(server, monkeypatch):
     """The first window blocks in its first chunk until the second one is asked for;
     then the first answers 409 and the second 200 (the latest wins)."""

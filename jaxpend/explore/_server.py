@@ -10,7 +10,8 @@ Routes (all GET; nothing a request sends is written anywhere or run):
 - `/api/point?...`: a clicked point's section, portrait, time series, spectrum, period.
 - `/api/progress`: the running window's chunks done.
 - `/api/download.npz?view=orbit|map&...`: the window's arrays with the CLI's keys,
-  written into memory.
+  written into memory; `/api/download.nc?...` the same as a labelled netCDF-4 file,
+  where the extra `jaxpend[xarray]` is installed (`/api/models` lists the formats).
 
 Bad requests answer 400 with `{"error": message}`; the message is the library's.
 """
@@ -62,6 +63,14 @@ def _plotly_js() -> bytes:
     path = os.path.join(os.path.dirname(plotly.__file__), "package_data", "plotly.min.js")
     with open(path, "rb") as file:
         return file.read()
+
+
+def download_formats() -> list[str]:
+    """The download formats this server offers: npz, and netCDF with the extra."""
+    import importlib.util
+
+    extra = all(importlib.util.find_spec(m) for m in ("xarray", "h5netcdf", "h5py"))
+    return ["npz", "nc"] if extra else ["npz"]
 
 
 def _json_orbit(request: _requests.OrbitRequest, arrays: dict) -> dict:
@@ -205,6 +214,7 @@ class _Handler(http.server.BaseHTTPRequestHandler):
             "/api/point": self._point,
             "/api/progress": self._progress,
             "/api/download.npz": self._download,
+            "/api/download.nc": self._download_netcdf,
         }
         if path not in routes:
             return self._json(404, {"error": f"no such page {path[:60]!r}"})
@@ -229,6 +239,7 @@ class _Handler(http.server.BaseHTTPRequestHandler):
                 },
                 "defaults": _requests.DEFAULT_VIEWS,
                 "chunks": {"orbit": self.service.orbit_chunk, "map": self.service.map_chunk},
+                "formats": download_formats(),
             },
         )
 
@@ -252,16 +263,28 @@ class _Handler(http.server.BaseHTTPRequestHandler):
     def _progress(self, query):
         return self._json(200, self.service.progress())
 
-    def _download(self, query):
+    def _download(self, query, kind="npz"):
         q = _requests.parse_query(query)
         view = q.get("view", "orbit")
         if view not in ("orbit", "map"):
             raise InputError(f"unknown view {view[:40]!r}; allowed: orbit, map")
         request = _requests.parse(view, query)
-        data = npz_bytes(self.service.arrays_for(request))
+        arrays = self.service.arrays_for(request)
+        if kind == "nc":
+            from .._engine.result_files import netcdf_bytes
+
+            data = netcdf_bytes(arrays)
+        else:
+            data = npz_bytes(arrays)
         return self._bytes(
-            200, data, "application/octet-stream", disposition=f'attachment; filename="{view}.npz"'
+            200,
+            data,
+            "application/octet-stream",
+            disposition=f'attachment; filename="{view}.{kind}"',
         )
+
+    def _download_netcdf(self, query):
+        return self._download(query, "nc")
 
     def _json(self, status: int, payload: dict):
         body = json.dumps(payload, allow_nan=False).encode()

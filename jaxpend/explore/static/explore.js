@@ -369,8 +369,8 @@ function download(kind) {
     Plotly.downloadImage("plot", { format: "png", filename: `${q.view}`, width: 1200, height: 800 });
   } else {
     const a = document.createElement("a");
-    a.href = `/api/download.npz?${queryString({ ...q, observable: undefined })}`;
-    a.download = `${q.view}.npz`;
+    a.href = `/api/download.${kind}?${queryString({ ...q, observable: undefined })}`;
+    a.download = `${q.view}.${kind}`;
     document.body.appendChild(a); a.click(); a.remove();
   }
 }
@@ -394,6 +394,8 @@ async function refuseAddress(q) {
 async function start() {
   const info = await (await fetch("/api/models")).json();
   explore.models = info.models;
+  // netCDF beside npz when the server has the extra jaxpend[xarray].
+  $("download-nc").hidden = !(info.formats || []).includes("nc");
   explore.defaults = info.defaults || {};
   fillSelect($("model"), Object.keys(explore.models));
   $("model").addEventListener("change", () => load(defaultQuery($("model").value, readPanel().view)));
@@ -411,6 +413,7 @@ async function start() {
   $("forward").addEventListener("click", () => history.forward());
   $("reset").addEventListener("click", () => load(defaultQuery(explore.query.model, explore.query.view)));
   $("download-npz").addEventListener("click", () => download("npz"));
+  $("download-nc").addEventListener("click", () => download("nc"));
   $("download-png").addEventListener("click", () => download("png"));
   document.querySelectorAll("#panel input[type=text]").forEach((el) =>
     el.addEventListener("keydown", (e) => { if (e.key === "Enter") load(readPanel()); }));
