@@ -310,10 +310,13 @@ def test_cli_writes_every_format_with_its_command(tmp_path):
         out = str(tmp_path / f"cli.{kind}")
         assert main([*flags, "--chunk-size", "8", "--out", out]) == 0
         datasets[kind] = jaxpend.open_result(out).load()
-        assert datasets[kind].attrs.pop("command") == " ".join(
-            ["jaxpend", *flags, "--chunk-size", "8", "--out", out]
-        )
-    assert datasets["nc"].identical(datasets["npz"]) and datasets["zarr"].identical(datasets["npz"])
+    # The npz is the same bytes whatever command made it, so only .nc and .zarr say which.
+    assert "command" not in datasets["npz"].attrs
+    for kind in ("nc", "zarr"):
+        out = str(tmp_path / f"cli.{kind}")
+        command = ["jaxpend", *flags, "--chunk-size", "8", "--out", out]
+        assert datasets[kind].attrs.pop("command") == " ".join(command)
+        assert datasets[kind].identical(datasets["npz"])
 
 
 def test_a_missing_extra_is_one_line_exit_2(orbit_diagram, tmp_path, monkeypatch, capsys):

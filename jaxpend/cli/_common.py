@@ -423,11 +423,18 @@ def check_out(path: str, *, streamed: bool = False) -> str:
 
 
 def command_attrs(args) -> dict:
-    """The Dataset attribute naming the command line that made a result."""
+    """The Dataset attribute naming the command line that made a result: for .nc and
+    .zarr outputs. An npz stays the same bytes whatever command made it (a resumed run,
+    another --out or --checkpoint, several processes: the suite compares them byte for
+    byte), so it carries none."""
     import shlex
 
+    from .._engine.result_files import output_format
+
     words = getattr(args, "_argv", None)
-    return {} if words is None else {"command": shlex.join(["jaxpend", *words])}
+    if words is None or output_format(getattr(args, "out", None) or "") == "npz":
+        return {}
+    return {"command": shlex.join(["jaxpend", *words])}
 
 
 def with_command(arrays: dict, args) -> dict:
