@@ -7,6 +7,7 @@ user looks for are there. The sweeps are tiny (a few periods), so the compiled
 programs are the only real cost.
 """
 
+import importlib.util
 import os
 
 import numpy as np
@@ -16,7 +17,12 @@ import jaxpend
 from jaxpend._core.labelled import LABELS_KEY
 from jaxpend._engine.result_files import write_result
 
-pytest.importorskip("xarray", reason="needs the extra jaxpend[xarray] (in the test extra)")
+# Every test but the last needs the extra (in the test extra, so CI runs them); the last
+# runs with and without it.
+needs_extra = pytest.mark.skipif(
+    not all(importlib.util.find_spec(m) for m in ("xarray", "h5netcdf", "zarr")),
+    reason="needs the extra jaxpend[xarray] (the test extra installs it)",
+)
 
 FORMATS = ("npz", "nc", "zarr")
 A = np.linspace(1.3, 1.5, 24)
@@ -51,6 +57,7 @@ def orbit_diagram():
     return jaxpend.bifurcation(A=A, lyapunov=True, **SMALL)
 
 
+@needs_extra
 def test_sweep_round_trips_with_its_grid_and_attributes(orbit_diagram, tmp_path):
     ds = _round_trip(orbit_diagram, tmp_path, "sweep")
     assert dict(ds.sizes) == {"A": 24, "sample": 8, "exponent": 2}
@@ -71,6 +78,7 @@ def test_sweep_round_trips_with_its_grid_and_attributes(orbit_diagram, tmp_path)
     assert ds.status.attrs["flag_meanings"] == "ok non_finite max_steps"
 
 
+@needs_extra
 def test_maps_and_basins_round_trip(tmp_path):
     lyap = jaxpend.lyapunov_map(
         A=np.linspace(1.3, 1.5, 4),
@@ -89,6 +97,7 @@ def test_maps_and_basins_round_trip(tmp_path):
     assert ds.attrs["result"] == "Basins" and ds.attrs["match_tol"] == 1e-3
 
 
+@needs_extra
 def test_trajectories_and_spectra_round_trip(tmp_path):
     # Made by hand, as `simulate` and `tangent_lyapunov` make them (their programs are
     # tested elsewhere; the labels are what is tested here).
@@ -138,6 +147,7 @@ def _provenance():
     return provenance(model, solver=DEFAULT_SOLVER, steps_per_period=32, tol=1e-10)
 
 
+@needs_extra
 def test_orbit_results_round_trip(tmp_path):
     # Made by hand, as `find_orbits`, `continue_orbit`, `cascade` and `doubling_curves`
     # make them (each takes minutes of compiling on 2 cores; tests/test_orbits.py runs
@@ -194,6 +204,7 @@ def test_orbit_results_round_trip(tmp_path):
     assert ds.curves.dims == ("level", "omega") and ds.level.values.tolist() == [1]
 
 
+@needs_extra
 def test_a_sweep_larger_than_its_memory_streams_into_a_store(tmp_path, monkeypatch):
     """With a memory limit set below the result, the npz sweep is refused up front and
     the same sweep into a .zarr store completes, equal bit for bit to the reference."""
@@ -233,6 +244,7 @@ def _interrupt_after(monkeypatch, chunks):
     monkeypatch.setattr(ZarrStore, "save", save)
 
 
+@needs_extra
 def test_a_store_killed_mid_way_resumes_to_the_uninterrupted_result(
     orbit_diagram, tmp_path, monkeypatch
 ):
@@ -255,6 +267,7 @@ def test_a_store_killed_mid_way_resumes_to_the_uninterrupted_result(
     assert back.identical(orbit_diagram.to_xarray())
 
 
+@needs_extra
 def test_three_workers_one_killed_and_rerun_fill_one_store(orbit_diagram, tmp_path, monkeypatch):
     path = str(tmp_path / "workers.zarr")
     run = dict(A=A, lyapunov=True, **SMALL, store=path)  # 3 chunks, one per worker
@@ -272,6 +285,7 @@ def test_three_workers_one_killed_and_rerun_fill_one_store(orbit_diagram, tmp_pa
     assert back.identical(orbit_diagram.to_xarray())
 
 
+@needs_extra
 def test_workers_starting_together_make_one_store(orbit_diagram, tmp_path):
     """Several workers that find no store create it at once: one skeleton wins, the
     others use it, and each writes its chunks (threads stand for processes here: every
@@ -300,6 +314,7 @@ def test_workers_starting_together_make_one_store(orbit_diagram, tmp_path):
     assert jaxpend.open_result(path).load().identical(orbit_diagram.to_xarray())
 
 
+@needs_extra
 def test_cli_writes_every_format_with_its_command(tmp_path):
     from jaxpend.cli import main
 
@@ -324,7 +339,7 @@ def test_a_missing_extra_is_one_line_exit_2(orbit_diagram, tmp_path, monkeypatch
 
     from jaxpend.cli import main
 
-    monkeypatch.setitem(sys.modules, "xarray", None)  # as if not installed
+    monkeypatch.setitem(sys.modules, "xarray", None)  # as if not installed (or it is not)
     for kind in ("nc", "zarr"):
         out = str(tmp_path / f"x.{kind}")
         assert main(["bifurcation", "--A", "1.3:1.5:8", "--out", out]) == 2

@@ -191,7 +191,7 @@ def ask(question: SweepQuestion, grid, settings: SweepSettings, *, attrs=None, *
             from .._core.labelled import schema_of
 
             arrays = result.arrays()
-            store.add(arrays, schema_of(arrays))
+            store.add_arrays(arrays, schema_of(arrays))
         store.mark_complete()
     return result
 

@@ -25,7 +25,6 @@ import numpy as np
 from .._core.errors import InputError
 from .._core.files import save_npz_atomic
 from .._core.labelled import require, schema_of, to_dataset
-from .zarr_store import META, is_store
 
 __all__ = ["output_format", "check_output", "write_result", "open_result", "netcdf_bytes"]
 
@@ -130,14 +129,10 @@ def open_result(path: str, *, chunks=None, incomplete: bool = False):
     xr = require("xarray")
     if kind == "netcdf":
         return xr.open_dataset(path, engine="h5netcdf", chunks=chunks)
-    if (
-        is_store(path)
-        and not incomplete
-        and not os.path.exists(os.path.join(path, META, "complete"))
-    ):
-        from .zarr_store import ZarrStore
+    from .zarr_store import ZarrStore, is_store
 
-        store = ZarrStore(path)
+    store = ZarrStore(path)
+    if is_store(path) and not incomplete and not store.complete():
         raise InputError(
             f"store {path!r} is incomplete ({len(store.finished())} of {store.n_chunks()} "
             "chunks written): finish it (rerun with --resume, or let the other workers "

@@ -89,7 +89,7 @@ def _stamp() -> str:
 class ZarrStore:
     """The Zarr store of one sweep (module docstring): `open` creates or checks it,
     `save(index, arrays)` writes a finished chunk and its marker, `arrays()` opens the
-    outputs, `add` and `mark_complete` finish it."""
+    outputs, `add_arrays` and `mark_complete` finish it."""
 
     def __init__(self, path: str):
         self.path = str(path)
@@ -297,7 +297,7 @@ class ZarrStore:
 
     # ------------------------------------------------------------------ finishing
 
-    def add(self, arrays: dict, labels: dict) -> None:
+    def add_arrays(self, arrays: dict, labels: dict) -> None:
         """Add the finish's arrays (coordinates and variables of `labels` not in the
         store yet), each written beside the store and renamed in, so that a reader sees
         it whole or not at all and two finishers write it once."""
