@@ -17,13 +17,10 @@ refuses them without it before any work (`MissingExtraError`, naming the extra).
 """
 
 import os
-import shutil
-import tempfile
 
 import numpy as np
 
 from .._core.errors import InputError
-from .._core.files import save_npz_atomic
 from .._core.labelled import require, schema_of, to_dataset
 
 __all__ = ["output_format", "check_output", "write_result", "open_result", "netcdf_bytes"]
@@ -56,6 +53,13 @@ def check_output(path: str, *, streamed: bool = False) -> str:
 
 def write_result(path: str, arrays: dict) -> None:
     """Write a result's arrays (with their description) to `path` in its format."""
+    # Imported here: the command line reads this module (output_format, check_output)
+    # on every start, before any result exists.
+    import shutil
+    import tempfile
+
+    from .._core.files import save_npz_atomic
+
     kind = check_output(path)
     if kind == "npz":
         save_npz_atomic(path, arrays)
