@@ -1,0 +1,88 @@
+"""Whether a member has settled on a periodic orbit, from its latest samples.
+
+The sweep's `Period` observable (`_engine/observables/period.py`) tests a fixed window
+after a fixed transient: every one of the last `samples - max_period` samples must
+repeat with lag p. A member that may stop as soon as it has settled needs the same test
+on its own history at any age, so here the evidence asked for period p is the last
+E_p = max(p, min_repeat) lag-p comparisons, x[t - i] = x[t - i - p] within `tol` for
+i = 0 .. E_p - 1, which needs E_p + p samples: a period p is accepted once its cycle
+has been seen twice (as `Period` asks) and, for short periods, repeated at least
+`min_repeat` times. The smallest such p is the period.
+
+Why that is enough: a settled orbit repeats to the integration error (< 1e-9, see
+`_analysis/periods.py`), a transient approaching a cycle with multiplier mu repeats to
+(1 - mu) times its distance from it, so `tol` = 1e-6 over 16 comparisons places the
+member within tol / (1 - mu) of the cycle: inside the 1e-3 that identifies an attractor
+(`label_attractors`) unless |mu| > 0.999, i.e. within a sliver of a bifurcation.
+
+The cycle point is `Period`'s: the point of smallest first component among the last p
+samples, the same whichever point of the cycle the member reached first, and the
+winding the whole turns of the first angle over the last p periods.
+"""
+
+import jax
+import jax.numpy as jnp
+
+__all__ = ["settled_period", "cycle_point", "history_length"]
+
+
+def history_length(max_period: int, min_repeat: int) -> int:
+    """Samples of history the test needs: max(max_period, min_repeat) + max_period."""
+    return max(max_period, min_repeat) + max_period
+
+
+def _distance(a, b, angles):
+    """Max-norm distance over the components (axis 1 of (rows, n, batch) or axis 0 of
+    (n, batch)), angles compared modulo 2 pi."""
+    axis = a.ndim - 2
+    distance = None
+    for c in range(a.shape[axis]):
+        x, z = jnp.take(a, c, axis=axis), jnp.take(b, c, axis=axis)
+        d = x - z
+        if c in angles:
+            d = jnp.mod(d + jnp.pi, 2 * jnp.pi) - jnp.pi
+        d = jnp.abs(d)
+        distance = d if distance is None else jnp.maximum(distance, d)
+    return distance
+
+
+def settled_period(history, age, tol, max_period: int, min_repeat: int, angles):
+    """The settled period of each member, 0 for none (module docstring).
+
+    `history` (W, n, batch): the latest samples, oldest first (W >= `history_length`);
+    `age` (batch,): samples recorded so far (rows before them are not read); `tol` the
+    period tolerance (max-norm, angles modulo 2 pi)."""
+    rows = history.shape[0]
+    evidence = max(max_period, min_repeat)
+    now = history[rows - evidence :]
+    # Row r of `now` is the sample evidence - 1 - r periods before the newest.
+    back = jnp.arange(evidence - 1, -1, -1, dtype=jnp.int32)
+
+    def body(k, period):
+        # Descending, so that the smallest matching p is written last.
+        p = jnp.asarray(max_period - k, jnp.int32)
+        then = jax.lax.dynamic_slice_in_dim(history, rows - evidence - p, evidence, axis=0)
+        repeats = _distance(now, then, angles) <= tol
+        need = jnp.maximum(p, min_repeat)
+        counted = (back < need)[:, None]
+        ok = jnp.all(repeats | ~counted, axis=0) & (age >= need + p)
+        return jnp.where(ok, p, period)
+
+    period = jnp.zeros(history.shape[2:], jnp.int32)
+    return jax.lax.fori_loop(0, max_period, body, period)
+
+
+def cycle_point(history, turns, period):
+    """(point (n, batch), winding (batch,)): the cycle point of smallest first component
+    among the last `period` samples (NaN for period 0) and the turns of the first angle
+    over the last `period` periods (`turns` (W, batch): turns removed on reaching each
+    row's sample)."""
+    rows = history.shape[0]
+    row = jnp.arange(rows, dtype=jnp.int32)[:, None]
+    in_cycle = (row >= rows - period[None, :]) & (period > 0)[None, :]
+    first = history[:, 0, :]
+    where = jnp.argmin(jnp.where(in_cycle, first, jnp.inf), axis=0)
+    point = jnp.take_along_axis(history, where[None, None, :], axis=0)[0]
+    point = jnp.where((period > 0)[None, :], point, jnp.asarray(jnp.nan, history.dtype))
+    winding = jnp.sum(jnp.where(in_cycle, turns, 0), axis=0).astype(jnp.int32)
+    return point, winding

@@ -1,0 +1,348 @@
+"""Members stop when they are home: a work queue over a fixed-size batch of slots.
+
+The members (every initial state at every parameter value, `Members`) wait in a queue;
+a batch of `batch` slots runs on the devices, sharded along the batch as the sweep
+engine's chunks are. Each round:
+
+1. the device integrates every slot for one segment of K drive periods and gives each
+   its verdict (`queue_step`: home, settled, located, diverged, unsettled, running);
+2. the host reads the verdicts (a few small arrays), registers the attractors that
+   settled members found (`Registry`), records every finished member, and puts the
+   next members of the queue into the freed slots (`refill`); when the registry
+   changed, it writes the device's tables anew.
+
+So a member costs the periods it needs, not a fixed transient: a basin grid costs what
+its members need, its slowest only for themselves. When the queue is empty and few
+slots are still busy, the busy slots are gathered into a batch 16 times smaller
+(`_COMPACT`), so that the tail of slow members does not keep a whole batch running.
+
+Independence: stopping or replacing a member changes nothing in another's arithmetic.
+Every operation of a segment is elementwise over the batch, each device's share of the
+batch is a multiple of 8 members (no scalar remainder loop, `_core.defaults.LANES`),
+so a member's state after k periods is the same bits whatever its neighbours do, in
+whichever slot and whichever batch size it runs (`tests/test_attractors_queue.py`).
+
+The order of the queue interleaves the groups (member q is initial state q // G at
+parameter value q % G), so that every parameter value has members in the first batch,
+and its first attractors are found early.
+"""
+
+import dataclasses
+
+import jax
+import numpy as np
+
+from .._core.defaults import LANES
+from .queue_step import (
+    HOME_APERIODIC,
+    HOME_PERIODIC,
+    NEW_APERIODIC,
+    NEW_PERIODIC,
+    RUNNING,
+    QueuePlan,
+    Tables,
+    empty_carry,
+    forget_cells_jit,
+    gather_jit,
+    refill_jit,
+    segment_jit,
+)
+from .registry import Registry
+from .section_cells import cells_of_bits
+
+__all__ = ["Members", "QueueResult", "run_queue", "default_batch"]
+
+# The tail: once the queue is empty and at most 1/_COMPACT of the slots are busy, the
+# busy ones move to a batch _COMPACT times smaller. Each batch size is one compile of the
+# segment (about a second), so the factor is large: a few sizes per run at most.
+_COMPACT = 16
+# Slots per device by default: a CPU core runs 4096 members' segment of 8 periods in
+# about 0.2 s, long enough that the host's round (a few ms) is lost in it.
+_DEFAULT_SLOTS_PER_DEVICE = 4096
+
+
+def default_batch(members: int, devices: int) -> int:
+    """Slots: 4096 per device, at most the members, a multiple of 8 x devices."""
+    return _round_up(min(members, _DEFAULT_SLOTS_PER_DEVICE * devices), LANES * devices)
+
+
+def _round_up(n: int, quantum: int) -> int:
+    return max(quantum, -(-n // quantum) * quantum)
+
+
+@dataclasses.dataclass(frozen=True)
+class Members:
+    """Every member of a run: `states` (S, n) initial states at each of G parameter
+    values. `template`: the model (its fields the fixed parameters); `swept`: {name:
+    (G,) values} of the parameters that vary (empty for one parameter value).
+
+    Member q is state q // G at parameter value q % G (the groups interleaved)."""
+
+    template: object
+    swept: dict
+    states: np.ndarray
+    groups: int
+
+    @property
+    def count(self) -> int:
+        return self.groups * self.states.shape[0]
+
+    def model(self, group: np.ndarray):
+        """The model of slots whose groups are `group` (B,): swept fields per slot,
+        fixed ones 0-d (shared, as the sweep engine's grids have them)."""
+        from ..models._base import parameter_names
+
+        fields = {}
+        for name in parameter_names(self.template):
+            if name in self.swept:
+                fields[name] = np.asarray(self.swept[name], float)[group]
+            else:
+                fields[name] = np.asarray(getattr(self.template, name))
+        return type(self.template)(**fields)
+
+
+@dataclasses.dataclass(frozen=True)
+class QueueResult:
+    """Per member (in queue order, q): `code` the final verdict (`queue_step.CODES`),
+    `attractor` the registry's id (-1: none), `age` the periods it ran."""
+
+    code: np.ndarray
+    attractor: np.ndarray
+    age: np.ndarray
+    segments: int
+    slot_periods: int
+
+
+def _shardings(devices):
+    mesh = jax.sharding.Mesh(np.asarray(devices), ("batch",))
+    P = jax.sharding.PartitionSpec
+
+    def batch(leaf):
+        return jax.sharding.NamedSharding(mesh, P(*([None] * (np.ndim(leaf) - 1)), "batch"))
+
+    return batch, jax.sharding.NamedSharding(mesh, P())
+
+
+def _put(tree, batch, replicated):
+    return jax.tree_util.tree_map(
+        lambda leaf: jax.device_put(leaf, batch(leaf) if np.ndim(leaf) else replicated), tree
+    )
+
+
+class _Queue:
+    """The host's side of one run (module docstring)."""
+
+    def __init__(self, members, plan, numbers, registry, batch, devices, progress):
+        self.members, self.plan, self.registry, self.progress = members, plan, registry, progress
+        self.dtype = np.dtype(plan.precision)
+        self.batch_of, self.replicated = _shardings(devices)
+        self.quantum = LANES * len(devices)
+        self.numbers = dict(numbers)
+        self.box_given = dict(self.numbers.pop("given", None) or {})
+        self.horizon = float(numbers["horizon"])
+        n = members.count
+        self.code = np.full(n, RUNNING, np.int8)
+        self.attractor = np.full(n, -1, np.int32)
+        self.age = np.zeros(n, np.int32)
+        self.next = 0
+        self.segments = 0
+        self.slot_periods = 0
+        self.resize(batch, None)
+        self.tables = None
+
+    def _put(self, tree):
+        return _put(tree, self.batch_of, self.replicated)
+
+    def resize(self, size: int, keep):
+        """A batch of `size` slots: empty, or the slots `keep` of the current one."""
+        if keep is None:
+            self.carry = self._put(empty_carry(self.plan, size, self.dtype))
+            self.member = np.full(size, -1, np.int64)
+            self.start = np.zeros(size, np.int64)
+        else:
+            index = np.concatenate([keep, np.full(size - len(keep), keep[0])])
+            self.carry = self._put(gather_jit(self.carry, index))
+            self.member = np.where(np.arange(size) < len(keep), self.member[index], -1)
+            self.start = self.start[index]
+            self.carry = refill_jit(
+                self.plan,
+                self.carry,
+                self._put(np.zeros(size, bool)),
+                self._put(np.zeros((self.plan.n, size), self.dtype)),
+                self._put(np.zeros(size, np.int32)),
+                self._put(self.member >= 0),
+            )
+        self.size = size
+        self.group = np.zeros(size, np.int32)
+        busy = self.member >= 0
+        self.group[busy] = self.member[busy] % self.members.groups
+
+    def fill(self, free: np.ndarray) -> None:
+        """Put the next members of the queue into the slots `free` (bool per slot)."""
+        slots = np.flatnonzero(free)[: max(0, self.members.count - self.next)]
+        mask = np.zeros(self.size, bool)
+        mask[slots] = True
+        new = np.arange(self.next, self.next + len(slots))
+        self.next += len(slots)
+        self.member[free] = -1
+        self.member[slots] = new
+        self.start[slots] = self.segments
+        y0 = np.zeros((self.plan.n, self.size), self.dtype)
+        groups = self.members.groups
+        y0[:, slots] = self.members.states[new // groups].T
+        self.group[slots] = new % groups
+        self.carry = refill_jit(
+            self.plan,
+            self.carry,
+            self._put(mask),
+            self._put(y0),
+            self._put(self.group.astype(np.int32)),
+            self._put(self.member >= 0),
+        )
+
+    def write_tables(self) -> None:
+        arrays = self.registry.tables(self.dtype)
+        self.tables = self._put(Tables(**arrays))
+
+    def round(self) -> None:
+        """One segment of every slot, then the host's reading of it."""
+        if self.tables is None or self.registry.changed:
+            self.write_tables()
+        model = self._put(self.members.model(self.group))
+        numbers = jax.device_put(self.numbers, self.replicated)
+        self.carry, report = segment_jit(self.plan, model, self.carry, self.tables, numbers)
+        self.segments += 1
+        self.slot_periods += self.size * self.plan.segment
+        code = np.asarray(report["code"])
+        done = (code != RUNNING) & (self.member >= 0)
+        if not done.any():
+            return
+        slots = np.flatnonzero(done)
+        members = self.member[slots]
+        self.code[members] = code[slots]
+        self.age[members] = (self.segments - self.start[slots]) * self.plan.segment
+        codes = code[slots]
+        entry = np.asarray(report["entry"])[slots]
+        if (codes == NEW_PERIODIC).any():
+            report = {name: np.asarray(report[name]) for name in ("period", "winding", "point")}
+        periodic_ids, aperiodic_ids = self.registry.entry_ids()
+        groups = self.group[slots]
+        history = {}
+
+        def read(name):
+            if name not in history:
+                history[name] = np.asarray(getattr(self.carry, name))
+            return history[name]
+
+        for k, slot in enumerate(slots):
+            member, g, c = members[k], int(groups[k]), codes[k]
+            if c == HOME_PERIODIC:
+                self.attractor[member] = periodic_ids[g][entry[k]]
+            elif c == HOME_APERIODIC:
+                self.attractor[member] = self.registry.root(aperiodic_ids[g][entry[k]])
+            elif c == NEW_PERIODIC:
+                self.attractor[member] = self._periodic(report, slot, g, read)
+            elif c == NEW_APERIODIC:
+                self.attractor[member] = self._aperiodic(slot, g, read)
+        self.progress.finished(len(slots))
+        self.fill(done)
+
+    def _periodic(self, report, slot, group, read) -> int:
+        period = int(report["period"][slot])
+        rows = self.plan.history
+
+        def cycle():
+            return read("history")[rows - period :, :, slot]
+
+        return self.registry.add_periodic(
+            group, period, int(report["winding"][slot]), report["point"][:, slot], cycle
+        )
+
+    def _aperiodic(self, slot, group, read) -> int:
+        cells = cells_of_bits(read("located")[:, slot])
+        points = read("history")[:, :, slot]
+        rotation = float(np.mean(read("turns")[:, slot]))
+        return self.registry.add_aperiodic(group, cells, points[::-1], rotation)
+
+    def pilot_box(self) -> None:
+        """The default cell box: the range of the first segment's samples of the first
+        batch, widened by 10% on each side (angles: the whole circle). The first
+        segment runs with a provisional box; its cells are then forgotten (no member
+        can have located anything in one segment, `recurrences` > `segment`)."""
+        n = self.plan.n
+        self.numbers["lower"] = np.full(n, -1.0, self.dtype)
+        self.numbers["upper"] = np.full(n, 1.0, self.dtype)
+        self.round()
+        busy = self.member >= 0
+        samples = np.asarray(self.carry.history)[-self.plan.segment :][:, :, busy]
+        lower, upper = self.numbers["lower"].copy(), self.numbers["upper"].copy()
+        for c in range(n):
+            values = samples[:, c].reshape(-1)
+            values = values[np.isfinite(values) & (np.abs(values) <= self.horizon)]
+            if c in self.plan.angles or values.size == 0:
+                lower[c], upper[c] = -np.pi, np.pi
+                continue
+            lo, hi = float(values.min()), float(values.max())
+            pad = 0.1 * (hi - lo) if hi > lo else max(1e-3, 1e-3 * abs(lo))
+            lower[c], upper[c] = lo - pad, hi + pad
+        for c, (lo, hi) in self.box_given.items():
+            lower[c], upper[c] = lo, hi
+        self.numbers["lower"], self.numbers["upper"] = lower, upper
+        self.registry.cells = dataclasses.replace(
+            self.registry.cells, lower=tuple(lower), upper=tuple(upper)
+        )
+        self.carry = forget_cells_jit(self.carry)
+
+    def busy(self) -> int:
+        return int(np.sum(self.member >= 0))
+
+    def run(self) -> QueueResult:
+        self.fill(np.ones(self.size, bool))
+        if self.numbers["lower"] is None:
+            self.pilot_box()
+        while self.busy():
+            self.round()
+            busy = self.busy()
+            if self.next >= self.members.count and 0 < busy <= self.size // _COMPACT:
+                size = _round_up(busy, self.quantum)
+                if size < self.size:
+                    self.resize(size, np.flatnonzero(self.member >= 0))
+        # Members never finished (none: every slot ends by max_periods) stay running.
+        return QueueResult(
+            code=self.code,
+            attractor=self.attractor,
+            age=self.age,
+            segments=self.segments,
+            slot_periods=self.slot_periods,
+        )
+
+
+def run_queue(
+    members: Members,
+    plan: QueuePlan,
+    numbers: dict,
+    registry: Registry,
+    *,
+    batch: int | None = None,
+    progress=None,
+) -> QueueResult:
+    """Every member through the queue (module docstring).
+
+    `numbers`: the traced settings of a segment (`tol`, `home_tol`, `horizon`,
+    `max_periods`, `lower`, `upper`, numpy scalars and arrays in the working precision).
+    `batch`: slots (default `default_batch`), rounded up to a multiple of 8 x the local
+    device count. `progress`: an object with `finished(n)` (members done), or None.
+    """
+    devices = jax.local_devices()
+    quantum = LANES * len(devices)
+    size = default_batch(members.count, len(devices)) if batch is None else batch
+    size = _round_up(min(size, _round_up(members.count, quantum)), quantum)
+    if progress is None:
+        progress = _Silent()
+    queue = _Queue(members, plan, numbers, registry, size, devices, progress)
+    return queue.run()
+
+
+class _Silent:
+    def finished(self, n):
+        pass
