@@ -252,7 +252,13 @@ def _segment(plan: QueuePlan, model, carry: QueueCarry, tables: Tables, numbers:
         if c not in plan.angles:
             finite &= jnp.abs(y[c]) <= numbers["horizon"]
     found = settled_period(
-        history, age, numbers["tol"], plan.max_period, plan.min_repeat, plan.angles
+        history,
+        age,
+        numbers["tol"],
+        plan.max_period,
+        plan.min_repeat,
+        plan.angles,
+        numbers["match_tol"],
     )
     point, winding = cycle_point(history, turn_history, found)
     latest = history[history.shape[0] - plan.consecutive :]

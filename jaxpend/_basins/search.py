@@ -109,6 +109,7 @@ def search(members: Members, settings: AttractorSettings, *, desc: str = "attrac
     numbers = {
         "tol": np.asarray(settings.tol, dtype),
         "home_tol": np.asarray(settings.home_tol, dtype),
+        "match_tol": np.asarray(settings.match_tol, dtype),
         "horizon": np.asarray(settings.horizon, dtype),
         "max_periods": np.int32(-(-settings.max_periods // settings.segment) * settings.segment),
         "lower": lower.astype(dtype) if complete else None,

@@ -7,7 +7,8 @@ on its own history at any age, so here the evidence asked for period p is the la
 E_p = max(p, min_repeat) lag-p comparisons, x[t - i] = x[t - i - p] within `tol` for
 i = 0 .. E_p - 1, which needs E_p + p samples: a period p is accepted once its cycle
 has been seen twice (as `Period` asks) and, for short periods, repeated at least
-`min_repeat` times. The smallest such p is the period.
+`min_repeat` times. The smallest such p is the period, unless its cycle's points still
+repeat within `match_tol` with a shorter lag (see `settled_period`).
 
 Why that is enough: a settled orbit repeats to the integration error (< 1e-9, see
 `_analysis/periods.py`), a transient approaching a cycle with multiplier mu repeats to
@@ -46,30 +47,53 @@ def _distance(a, b, angles):
     return distance
 
 
-def settled_period(history, age, tol, max_period: int, min_repeat: int, angles):
+def settled_period(history, age, tol, max_period: int, min_repeat: int, angles, distinct):
     """The settled period of each member, 0 for none (module docstring).
 
     `history` (W, n, batch): the latest samples, oldest first (W >= `history_length`);
     `age` (batch,): samples recorded so far (rows before them are not read); `tol` the
-    period tolerance (max-norm, angles modulo 2 pi)."""
+    period tolerance (max-norm, angles modulo 2 pi); `distinct`: the distance within
+    which a cycle's points count as one (the attractors' `match_tol`).
+
+    A member converging to a cycle with a multiplier near -1 (or e^(2 pi i / q)) repeats
+    with lag q p sooner than with lag p: its lag-2 differences shrink by |1 - mu^2|
+    while its lag-1 differences shrink only by |1 - mu|. So a period is refused while
+    the last p samples repeat within `distinct` with a proper divisor q of p as lag:
+    such a member is still converging to the shorter cycle and is tested again at the
+    next segment (a true cycle whose points are that close, within a sliver of a
+    period doubling, stays unsettled).
+    """
     rows = history.shape[0]
     evidence = max(max_period, min_repeat)
     now = history[rows - evidence :]
     # Row r of `now` is the sample evidence - 1 - r periods before the newest.
     back = jnp.arange(evidence - 1, -1, -1, dtype=jnp.int32)
 
+    def lag_distance(p):
+        then = jax.lax.dynamic_slice_in_dim(history, rows - evidence - p, evidence, axis=0)
+        return _distance(now, then, angles)
+
     def body(k, period):
         # Descending, so that the smallest matching p is written last.
         p = jnp.asarray(max_period - k, jnp.int32)
-        then = jax.lax.dynamic_slice_in_dim(history, rows - evidence - p, evidence, axis=0)
-        repeats = _distance(now, then, angles) <= tol
+        repeats = lag_distance(p) <= tol
         need = jnp.maximum(p, min_repeat)
         counted = (back < need)[:, None]
         ok = jnp.all(repeats | ~counted, axis=0) & (age >= need + p)
         return jnp.where(ok, p, period)
 
-    period = jnp.zeros(history.shape[2:], jnp.int32)
-    return jax.lax.fori_loop(0, max_period, body, period)
+    period = jax.lax.fori_loop(0, max_period, body, jnp.zeros(history.shape[2:], jnp.int32))
+
+    def refuse(k, refused):
+        q = jnp.asarray(k + 1, jnp.int32)
+        close = lag_distance(q) <= distinct
+        counted = (back[:, None] < period[None, :]) | (period[None, :] == 0)
+        shorter = jnp.all(close | ~counted, axis=0)
+        divides = (q < period) & (period % q == 0)
+        return refused | (divides & shorter)
+
+    refused = jax.lax.fori_loop(0, max_period - 1, refuse, jnp.zeros(history.shape[2:], jnp.bool_))
+    return jnp.where(refused, 0, period)
 
 
 def cycle_point(history, turns, period):

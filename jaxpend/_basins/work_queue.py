@@ -234,15 +234,20 @@ class _Queue:
                 history[name] = np.asarray(getattr(self.carry, name))
             return history[name]
 
-        for k, slot in enumerate(slots):
-            member, g, c = members[k], int(groups[k]), codes[k]
-            if c == HOME_PERIODIC:
-                self.attractor[member] = periodic_ids[g][entry[k]]
-            elif c == HOME_APERIODIC:
-                self.attractor[member] = self.registry.root(aperiodic_ids[g][entry[k]])
-            elif c == NEW_PERIODIC:
+        home = codes == HOME_PERIODIC
+        if home.any():
+            table = _entry_table(periodic_ids, self.registry.periodic_entries)
+            self.attractor[members[home]] = table[groups[home], entry[home]]
+        home = codes == HOME_APERIODIC
+        if home.any():
+            table = _entry_table(aperiodic_ids, self.registry.aperiodic_entries)
+            found = table[groups[home], entry[home]]
+            self.attractor[members[home]] = [self.registry.root(int(i)) for i in found]
+        for k in np.flatnonzero((codes == NEW_PERIODIC) | (codes == NEW_APERIODIC)):
+            slot, member, g = slots[k], members[k], int(groups[k])
+            if codes[k] == NEW_PERIODIC:
                 self.attractor[member] = self._periodic(report, slot, g, read)
-            elif c == NEW_APERIODIC:
+            else:
                 self.attractor[member] = self._aperiodic(slot, g, read)
         self.progress.finished(len(slots))
         self.fill(done)
@@ -341,6 +346,14 @@ def run_queue(
         progress = _Silent()
     queue = _Queue(members, plan, numbers, registry, size, devices, progress)
     return queue.run()
+
+
+def _entry_table(ids, entries: int) -> np.ndarray:
+    """(groups, entries) attractor ids of the table entries, -1 where unused."""
+    table = np.full((len(ids), entries), -1, np.int64)
+    for g, row in enumerate(ids):
+        table[g, : len(row)] = row
+    return table
 
 
 class _Silent:
