@@ -27,7 +27,7 @@ class AttractorSettings:
     Dopri8), as every sweep's. Periodic attractors: `tol` (None: 1e-6 in float64, 1e-4
     in float32), `max_period` (64), `min_repeat` (16), `match_tol` (1e-3). Early stop:
     `segment` (8), `home_tol` (None: `match_tol`), `consecutive` (3), `max_periods`
-    (2000). Non-periodic attractors: `cells` (None: 64 per component of a 2-D state),
+    (2000). Non-periodic attractors: `cells` (None: 32 per component of a 2-D state),
     `box` (None: from the first segment), `recurrences` (100), `locate` (128),
     `chaotic_hits` (16). `horizon` (1e6), `batch` (None: 4096 slots per device),
     `lyapunov` (None: for the non-periodic attractors only), `lyapunov_periods` (500),
@@ -65,7 +65,7 @@ class AttractorSettings:
     max_periods: int = option(2000, "drive periods after which a member is unsettled", minimum=1)
     cells: Any = option(
         None,
-        "cells per state component of the section grid (default 64 for a 2-D state)",
+        "cells per state component of the section grid (default 32 for a 2-D state)",
         metavar="N",
     )
     box: Any = option(

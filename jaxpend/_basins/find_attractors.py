@@ -17,8 +17,8 @@ each member tested after each segment on the device:
    smallest first component agree within `match_tol` are one attractor, the rule of
    `jaxpend.basins`, so the labels are the same as `basins`' wherever both settle.
 3. **Non-periodic** (chaotic, quasi-periodic, a cycle longer than `max_period`): the
-   recurrence test of Attractors.jl on a coarse grid over the section (`cells`, 64 x
-   64 over `box`): after `recurrences` (100) consecutive samples in cells the member
+   recurrence test of Attractors.jl on a coarse grid over the section (`cells`, 32 x
+   32 over `box`): after `recurrences` (100) consecutive samples in cells the member
    had visited before, the cells of its next `locate` (128) samples are its
    attractor's set. Sets that share a cell are one attractor (a union-find: partial
    sets of one chaotic attractor, located by different members, are joined).

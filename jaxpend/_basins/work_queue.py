@@ -13,7 +13,7 @@ engine's chunks are. Each round:
 
 So a member costs the periods it needs, not a fixed transient: a basin grid costs what
 its members need, its slowest only for themselves. When the queue is empty and few
-slots are still busy, the busy slots are gathered into a batch 16 times smaller
+slots are still busy, the busy slots are gathered into a batch 4 times smaller
 (`_COMPACT`), so that the tail of slow members does not keep a whole batch running.
 
 Independence: stopping or replacing a member changes nothing in another's arithmetic.
@@ -53,9 +53,9 @@ from .section_cells import cells_of_bits
 __all__ = ["Members", "QueueResult", "run_queue", "default_batch"]
 
 # The tail: once the queue is empty and at most 1/_COMPACT of the slots are busy, the
-# busy ones move to a batch _COMPACT times smaller. Each batch size is one compile of the
-# segment (about a second), so the factor is large: a few sizes per run at most.
-_COMPACT = 16
+# busy ones move to a batch that fits them. Each batch size is one compile of the
+# segment (1-3 s on a 2-core CPU), so sizes step by 4: a few per run at most.
+_COMPACT = 4
 # Slots per device by default: a CPU core runs 4096 members' segment of 8 periods in
 # about 0.2 s, long enough that the host's round (a few ms) is lost in it.
 _DEFAULT_SLOTS_PER_DEVICE = 4096
@@ -144,7 +144,10 @@ class _Queue:
         self.code = np.full(n, RUNNING, np.int8)
         self.attractor = np.full(n, -1, np.int32)
         self.age = np.zeros(n, np.int32)
-        self.next = 0
+        self.taken = np.zeros(members.groups, np.int64)  # states admitted, per group
+        self.turn = 0  # the group the round-robin starts at
+        # Slots one group may hold while others wait (`admit`).
+        self.cap = max(2 * -(-batch // members.groups), LANES)
         self.segments = 0
         self.slot_periods = 0
         self.resize(batch, None)
@@ -179,11 +182,10 @@ class _Queue:
 
     def fill(self, free: np.ndarray) -> None:
         """Put the next members of the queue into the slots `free` (bool per slot)."""
-        slots = np.flatnonzero(free)[: max(0, self.members.count - self.next)]
+        new = self.admit(int(free.sum()))
+        slots = np.flatnonzero(free)[: len(new)]
         mask = np.zeros(self.size, bool)
         mask[slots] = True
-        new = np.arange(self.next, self.next + len(slots))
-        self.next += len(slots)
         self.member[free] = -1
         self.member[slots] = new
         self.start[slots] = self.segments
@@ -199,6 +201,56 @@ class _Queue:
             self._put(self.group.astype(np.int32)),
             self._put(self.member >= 0),
         )
+
+    def admit(self, free: int) -> np.ndarray:
+        """The next `free` members (or fewer, at the end), round-robin over the groups.
+
+        A group holds at most `cap` slots (twice its share of the batch) while others
+        have members waiting: a parameter value whose first members search for a
+        chaotic attractor (hundreds of periods) would otherwise fill the batch with its
+        own members, all searching, before the first has located it."""
+        groups, states = self.members.groups, self.members.states.shape[0]
+        waiting = states - self.taken
+        if free <= 0 or not waiting.any():
+            return np.zeros(0, np.int64)
+        busy = self.member[self.member >= 0]
+        in_flight = np.bincount(busy % groups, minlength=groups)
+        allowed = np.minimum(waiting, np.maximum(self.cap - in_flight, 0))
+        take = self._round_robin(allowed, free)
+        if take.sum() < free:
+            take += self._round_robin(waiting - take, free - int(take.sum()))
+        rows, cols = [], []
+        for g in np.flatnonzero(take):
+            rows.append(np.arange(self.taken[g], self.taken[g] + take[g]))
+            cols.append(np.full(take[g], g))
+        self.taken += take
+        self.turn = (self.turn + 1) % groups
+        order = np.concatenate(rows) * groups + np.concatenate(cols)
+        return np.sort(order)
+
+    def _round_robin(self, allowed: np.ndarray, count: int) -> np.ndarray:
+        """How many of `count` members each group gives, one per group in turn from
+        `self.turn`, none beyond `allowed`."""
+        take = np.zeros_like(allowed)
+        if count <= 0 or allowed.sum() == 0:
+            return take
+        if allowed.sum() <= count:
+            return allowed.copy()
+        # Full rounds first (every group still allowed gives one), then the last,
+        # partial round from `self.turn` on.
+        remaining = count
+        while remaining:
+            live = np.flatnonzero(allowed - take > 0)
+            if remaining >= len(live):
+                level = min(remaining // len(live), int((allowed - take)[live].min()))
+                take[live] += level
+                remaining -= level * len(live)
+                continue
+            start = np.searchsorted(live, self.turn)
+            live = np.roll(live, -start)[:remaining]
+            take[live] += 1
+            remaining = 0
+        return take
 
     def write_tables(self) -> None:
         arrays = self.registry.tables(self.dtype)
@@ -308,7 +360,7 @@ class _Queue:
         while self.busy():
             self.round()
             busy = self.busy()
-            if self.next >= self.members.count and 0 < busy <= self.size // _COMPACT:
+            if self.taken.sum() >= self.members.count and 0 < busy <= self.size // _COMPACT:
                 size = _round_up(busy, self.quantum)
                 if size < self.size:
                     self.resize(size, np.flatnonzero(self.member >= 0))

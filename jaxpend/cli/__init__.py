@@ -12,7 +12,17 @@ import argparse
 import os
 import sys
 
-from . import _bench, _cascade, _continue, _explore, _lyapunov, _orbits, _paper, _simulate
+from . import (
+    _attractors,
+    _bench,
+    _cascade,
+    _continue,
+    _explore,
+    _lyapunov,
+    _orbits,
+    _paper,
+    _simulate,
+)
 from ._common import UsageError  # noqa: F401 (re-exported: the type of bad input)
 from ._sweep_command import COMMANDS as _SWEEPS
 
@@ -25,6 +35,7 @@ def subcommands() -> tuple:
         _simulate,
         _lyapunov,
         *_SWEEPS.values(),
+        _attractors,
         _orbits,
         _continue,
         _cascade,
