@@ -207,6 +207,11 @@ class Attractors:
         out["attractor_mean_point"] = np.asarray([a.mean_point for a in self.attractors]).reshape(
             -1, len(self.state_names)
         )
+        # The first section point: for a periodic attractor its cycle point of smallest
+        # first component, the point `jaxpend.basins` labels it by.
+        out["attractor_point"] = np.asarray(
+            [a.points[0] for a in self.attractors]
+        ).reshape(-1, len(self.state_names))
         out["unsettled"] = np.asarray(self.unsettled)
         out["diverged"] = np.asarray(self.diverged)
         return out

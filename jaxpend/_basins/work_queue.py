@@ -56,6 +56,10 @@ __all__ = ["Members", "QueueResult", "run_queue", "default_batch"]
 # busy ones move to a batch that fits them. Each batch size is one compile of the
 # segment (1-3 s on a 2-core CPU), so sizes step by 4: a few per run at most.
 _COMPACT = 4
+# ... and only once the queue has been empty for this many rounds, and only a batch of
+# at least this many slots per device: a smaller one's segments cost less than a compile.
+_TAIL_ROUNDS = 4
+_COMPACT_FROM = 1024
 # Slots per device by default: a CPU core runs 4096 members' segment of 8 periods in
 # about 0.2 s, long enough that the host's round (a few ms) is lost in it.
 _DEFAULT_SLOTS_PER_DEVICE = 4096
@@ -357,10 +361,15 @@ class _Queue:
         self.fill(np.ones(self.size, bool))
         if self.numbers["lower"] is None:
             self.pilot_box()
+        drained = 0  # rounds since the queue emptied
         while self.busy():
             self.round()
             busy = self.busy()
-            if self.taken.sum() >= self.members.count and 0 < busy <= self.size // _COMPACT:
+            drained = drained + 1 if self.taken.sum() >= self.members.count else 0
+            # A short tail (members admitted last, settling within a few segments) ends
+            # before it is worth a compile; a slow one is moved to a smaller batch.
+            large = self.size >= _COMPACT_FROM * self.quantum // LANES
+            if large and drained >= _TAIL_ROUNDS and 0 < busy <= self.size // _COMPACT:
                 size = _round_up(busy, self.quantum)
                 if size < self.size:
                     self.resize(size, np.flatnonzero(self.member >= 0))

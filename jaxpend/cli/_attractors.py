@@ -128,6 +128,13 @@ def add_parser(subparsers, model_name):
         help="continuation: set distance below which attractors of neighbouring values "
         "are one (default inf)",
     )
+    group.add_argument(
+        "--measures",
+        action="store_true",
+        help="a grid over two initial-state components: also the basin measures of its "
+        "labels (basin entropy, fractal test, uncertainty exponent, Wada; unsettled and "
+        "diverged points count as basins)",
+    )
     group.add_argument("--quiet", action="store_true", help="no progress output")
     group.add_argument("--plot", default=None, metavar="PNG", help="also draw the figure")
     add_force_flag(group)
@@ -241,6 +248,11 @@ def run(args) -> int:
             "--plot draws basins over two initial-state components; give two grid axes "
             f"(got {', '.join('--' + n for n in axes)})"
         )
+    if args.measures and (ranges or boxes or len(axes) != 2):
+        raise UsageError(
+            "--measures needs a grid over two initial-state components "
+            "(e.g. --theta0 -3.14:3.14:256 --v0 -3:3:256) and no parameter range"
+        )
     states = args.samples if boxes else int(np.prod([v.size for v in axes.values()] or [1]))
     values = int(np.prod([v.size for v in ranges.values()] or [1]))
     check_run_time(
@@ -270,6 +282,12 @@ def run(args) -> int:
             plot_attractor_basins(result, args.plot)
         else:
             plot_attractor_samples(result, args.plot)
+    measures, lines = {}, []
+    if args.measures:
+        from ._sweep_command import basin_measures_report
+
+        key, value, lines = basin_measures_report(result.labels)
+        measures[key] = value
     if args.json:
         print_json(
             {
@@ -278,13 +296,14 @@ def run(args) -> int:
                 "initial_states": result.kind,
                 "members": int(result.labels.size),
                 **result.summary(),
+                **measures,
                 "cost": result.cost,
                 "out": args.out,
                 "plot": args.plot,
             }
         )
     else:
-        print("\n".join(result.describe()))
+        print("\n".join(result.describe() + lines))
     return 0
 
 

@@ -41,7 +41,13 @@ from ._common import (
     print_json,
 )
 
-__all__ = ["SweepCommand", "COMMANDS", "init_distributed", "finish_sweep"]
+__all__ = [
+    "SweepCommand",
+    "COMMANDS",
+    "init_distributed",
+    "finish_sweep",
+    "basin_measures_report",
+]
 
 # The settings every sweep command takes as flags (precision comes with the outputs).
 _SETTINGS_FLAGS = (
@@ -68,6 +74,9 @@ class SweepCommand:
       asks (a figure needs certain axes), applied before any work.
     - `plot(result, path)`; `summary(result, spec)`: JSON fields; `line(result, spec)`:
       the one-line report.
+    - `reports`: `(flag, help, report)` switches the command line answers itself from
+      the result, after the sweep (`--measures`): `report(result)` gives a JSON key, its
+      value and lines for the text report.
     """
 
     question: SweepQuestion
@@ -79,6 +88,7 @@ class SweepCommand:
     line: Callable
     options: tuple = ()
     check: Callable | None = None
+    reports: tuple = ()
 
     @property
     def name(self) -> str:
@@ -93,6 +103,8 @@ class SweepCommand:
         group.add_argument("--quiet", action="store_true", help="no progress output")
         group.add_argument("--plot", default=None, metavar="PNG", help="also draw the figure")
         for flag, _, text in self._switches():
+            group.add_argument(flag, action="store_true", help=text)
+        for flag, text, _ in self.reports:
             group.add_argument(flag, action="store_true", help=text)
         add_force_flag(group)
         add_output_flags(
@@ -152,6 +164,12 @@ class SweepCommand:
             plot=lambda path: self.plot(result, path),
             failures=sweep.failures(),
         )
+        extra, lines = {}, []
+        for flag, _, report in self.reports:
+            if getattr(args, flag[2:].replace("-", "_")):
+                key, value, more = report(result)
+                extra[key] = value
+                lines += more
         if args.json:
             print_json(
                 {
@@ -164,6 +182,7 @@ class SweepCommand:
                     "precision": args.precision,
                     "failed": sweep.failed,
                     **self.summary(result, spec),
+                    **extra,
                 }
             )
         else:
@@ -171,6 +190,8 @@ class SweepCommand:
                 f"wrote {args.out}: {self.line(result, spec)}"
                 + (f"; figure {args.plot}" if args.plot else "")
             )
+            for line in lines:
+                print(line)
         return 0
 
 
@@ -278,6 +299,31 @@ def _plotter(module: str, function: str):
     return plot
 
 
+def basin_measures_report(labels):
+    """(JSON key, the measures, text lines) of a label grid (`basin_measures`), for
+    `--measures`."""
+    from .._basins.measures import basin_measures
+
+    m = basin_measures(labels)
+
+    def number(value, digits=4):
+        return "undefined" if value is None else f"{value:.{digits}g}"
+
+    fractal = {True: "fractal", False: "smooth", None: "undecided"}[m["fractal"]]
+    wada = m["wada"]
+    lines = [
+        f"basin entropy Sb = {number(m['basin_entropy'])}, boundary basin entropy Sbb = "
+        f"{number(m['boundary_basin_entropy'])} (boxes of {m['box']} pixels; Sbb > ln 2 = "
+        "0.693 implies a fractal boundary)",
+        f"fractal test: {fractal}",
+        f"uncertainty exponent alpha = {number(m['uncertainty_exponent'])}, boundary "
+        f"dimension {number(m['boundary_dimension'])}",
+        f"Wada (merging, r = {wada['r']} px): {'yes' if wada['wada'] else 'no'} "
+        f"({wada['basins']} basins, merge fraction {number(wada['merge_fraction'])})",
+    ]
+    return "measures", m, lines
+
+
 def _lyapunov_summary(result):
     if result.lambda_max is None:
         return {}
@@ -341,6 +387,15 @@ _COMMANDS = (
             "attractor_count": r.attractor_count,
         },
         line=lambda r, g: f"label {r.labels.shape}\n" + "\n".join("  " + s for s in r.describe()),
+        reports=(
+            (
+                "--measures",
+                "also the basin measures of the label grid: basin entropy Sb, Sbb, the "
+                "fractal test, the uncertainty exponent, the Wada test (every label a "
+                "basin, 0 included)",
+                lambda result: basin_measures_report(result.labels),
+            ),
+        ),
     ),
     SweepCommand(
         question=LYAPUNOV_MAP,
