@@ -71,6 +71,14 @@ _EXPORTS = {
     "TwoTrajectoryLyapunov": "_analysis.two_trajectory",
     "VanDerPol": "models",
     "wrap_angle": "_integration.one_pass",
+    # Attractors found, basin fractions, global continuation (docs/attractors.md).
+    "Attractor": "_basins.attractor_result",
+    "Attractors": "_basins.attractor_result",
+    "AttractorSettings": "_basins.attractor_settings",
+    "basins_fractions": "_basins.find_attractors",
+    "Continuation": "_basins.continuation",
+    "find_attractors": "_basins.find_attractors",
+    "global_continuation": "_basins.continuation",
     # Basin measures on label grids (docs/attractors.md, "Basin measures").
     "basin_entropy": "_basins.entropy",
     "basin_measures": "_basins.measures",

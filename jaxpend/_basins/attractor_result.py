@@ -209,9 +209,9 @@ class Attractors:
         )
         # The first section point: for a periodic attractor its cycle point of smallest
         # first component, the point `jaxpend.basins` labels it by.
-        out["attractor_point"] = np.asarray(
-            [a.points[0] for a in self.attractors]
-        ).reshape(-1, len(self.state_names))
+        out["attractor_point"] = np.asarray([a.points[0] for a in self.attractors]).reshape(
+            -1, len(self.state_names)
+        )
         out["unsettled"] = np.asarray(self.unsettled)
         out["diverged"] = np.asarray(self.diverged)
         return out

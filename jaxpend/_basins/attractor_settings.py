@@ -29,7 +29,7 @@ class AttractorSettings:
     `segment` (8), `home_tol` (None: `match_tol`), `consecutive` (3), `max_periods`
     (2000). Non-periodic attractors: `cells` (None: 32 per component of a 2-D state),
     `box` (None: from the first segment), `recurrences` (100), `locate` (128),
-    `chaotic_hits` (16). `horizon` (1e6), `batch` (None: 4096 slots per device),
+    `chaotic_hits` (16). `horizon` (1e6), `batch` (None: 4096 slots per CPU device, 65536 per GPU),
     `lyapunov` (None: for the non-periodic attractors only), `lyapunov_periods` (500),
     `quiet` (True).
 
@@ -89,7 +89,7 @@ class AttractorSettings:
     )
     batch: int | None = option(
         None,
-        "members integrated at once (default 4096 per device)",
+        "members integrated at once (default 4096 per CPU device, 65536 per GPU)",
         minimum=1,
         affects_results=False,
     )

@@ -85,6 +85,9 @@ class QueuePlan:
     - `recurrences`, `locate`, `chaotic_hits`: the recurrence test and the samples in a
       known cell set that bring a member home.
     - `periodic_entries`, `aperiodic_entries`: table capacity per group.
+    - `mesh`: the devices' 1-D mesh ("batch") the slots are sharded over, or None: every
+      array a step returns is pinned to it, batch last, so that the next step's inputs
+      are sharded as this one's and one compiled program serves every segment.
     """
 
     angles: tuple[int, ...]
@@ -102,6 +105,7 @@ class QueuePlan:
     chaotic_hits: int
     periodic_entries: int
     aperiodic_entries: int
+    mesh: Any = None
 
     @property
     def history(self) -> int:
@@ -147,6 +151,19 @@ class Tables(eqx.Module):
     points: jax.Array
     period_bound: jax.Array
     cells: jax.Array
+
+
+def _pinned(plan: QueuePlan, tree):
+    """Every array of `tree` constrained to the batch sharding of `plan.mesh`."""
+    if plan.mesh is None:
+        return tree
+    spec = jax.sharding.PartitionSpec
+
+    def pin(leaf):
+        sharding = jax.sharding.NamedSharding(plan.mesh, spec(*([None] * (leaf.ndim - 1)), "batch"))
+        return jax.lax.with_sharding_constraint(leaf, sharding)
+
+    return jax.tree_util.tree_map(pin, tree)
 
 
 def empty_carry(plan: QueuePlan, size: int, dtype) -> QueueCarry:
@@ -289,7 +306,7 @@ def _segment(plan: QueuePlan, model, carry: QueueCarry, tables: Tables, numbers:
         active=carry.active,
     )
     report = {"code": code, "entry": entry, "period": found, "winding": winding, "point": point}
-    return carry, report
+    return _pinned(plan, carry), _pinned(plan, report)
 
 
 def _refill(plan: QueuePlan, carry: QueueCarry, mask, y0, group, active) -> QueueCarry:
@@ -300,35 +317,41 @@ def _refill(plan: QueuePlan, carry: QueueCarry, mask, y0, group, active) -> Queu
     def reset(old, new):
         return jnp.where(mask.reshape((1,) * (old.ndim - 1) + (-1,)), new, old)
 
-    return QueueCarry(
-        y=reset(carry.y, y0),
-        age=reset(carry.age, 0),
-        history=reset(carry.history, jnp.zeros((), carry.history.dtype)),
-        turns=reset(carry.turns, 0),
-        seen=reset(carry.seen, jnp.uint32(0)),
-        located=reset(carry.located, jnp.uint32(0)),
-        streak=reset(carry.streak, 0),
-        locating=reset(carry.locating, -1),
-        home=reset(carry.home, -1),
-        home_streak=reset(carry.home_streak, 0),
-        group=reset(carry.group, group),
-        active=active,
+    return _pinned(
+        plan,
+        QueueCarry(
+            y=reset(carry.y, y0),
+            age=reset(carry.age, 0),
+            history=reset(carry.history, jnp.zeros((), carry.history.dtype)),
+            turns=reset(carry.turns, 0),
+            seen=reset(carry.seen, jnp.uint32(0)),
+            located=reset(carry.located, jnp.uint32(0)),
+            streak=reset(carry.streak, 0),
+            locating=reset(carry.locating, -1),
+            home=reset(carry.home, -1),
+            home_streak=reset(carry.home_streak, 0),
+            group=reset(carry.group, group),
+            active=active,
+        ),
     )
 
 
-def _forget_cells(carry: QueueCarry) -> QueueCarry:
+def _forget_cells(plan: QueuePlan, carry: QueueCarry) -> QueueCarry:
     """Every slot's cells visited forgotten (after the first segment set the box)."""
-    return dataclasses.replace(
-        carry, seen=jnp.zeros_like(carry.seen), streak=jnp.zeros_like(carry.streak)
+    return _pinned(
+        plan,
+        dataclasses.replace(
+            carry, seen=jnp.zeros_like(carry.seen), streak=jnp.zeros_like(carry.streak)
+        ),
     )
 
 
-def _gather(carry: QueueCarry, index) -> QueueCarry:
+def _gather(plan: QueuePlan, carry: QueueCarry, index) -> QueueCarry:
     """The slots `index` (B',) as a batch of their own (the queue's tail, compacted)."""
-    return jax.tree_util.tree_map(lambda leaf: jnp.take(leaf, index, axis=-1), carry)
+    return _pinned(plan, jax.tree_util.tree_map(lambda leaf: jnp.take(leaf, index, axis=-1), carry))
 
 
 segment_jit = jax.jit(_segment, static_argnums=0, donate_argnums=2)
 refill_jit = jax.jit(_refill, static_argnums=0, donate_argnums=1)
-gather_jit = jax.jit(_gather)
-forget_cells_jit = jax.jit(_forget_cells, donate_argnums=0)
+gather_jit = jax.jit(_gather, static_argnums=0)
+forget_cells_jit = jax.jit(_forget_cells, static_argnums=0, donate_argnums=1)

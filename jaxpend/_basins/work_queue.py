@@ -12,9 +12,19 @@ engine's chunks are. Each round:
    changed, it writes the device's tables anew.
 
 So a member costs the periods it needs, not a fixed transient: a basin grid costs what
-its members need, its slowest only for themselves. When the queue is empty and few
-slots are still busy, the busy slots are gathered into a batch 4 times smaller
-(`_COMPACT`), so that the tail of slow members does not keep a whole batch running.
+its members need, its slowest only for themselves. Two adjustments of the batch keep
+the slots busy with useful work:
+
+- the pilot (`_PILOT`): when fewer than half of a large first batch have finished
+  after 128 periods (they are all searching for an attractor nobody has found yet: a
+  chaotic one takes hundreds of periods to locate, while even weakly damped cycles
+  settle within 100), all but 1/16 of its members go back to the queue, to start
+  again from their initial state later, and the batch shrinks to 1/16 until as many
+  members have finished as it holds; by then the first attractors are known, the full
+  batch comes back and its members go home;
+- the tail (`_COMPACT`): when the queue is empty and few slots are still busy, the busy
+  ones are gathered into a batch 4 times smaller, so that the tail of slow members does
+  not keep a whole batch running.
 
 Independence: stopping or replacing a member changes nothing in another's arithmetic.
 Every operation of a segment is elementwise over the batch, each device's share of the
@@ -54,20 +64,31 @@ __all__ = ["Members", "QueueResult", "run_queue", "default_batch"]
 
 # The tail: once the queue is empty and at most 1/_COMPACT of the slots are busy, the
 # busy ones move to a batch that fits them. Each batch size is one compile of the
-# segment (1-3 s on a 2-core CPU), so sizes step by 4: a few per run at most.
+# segment (2-4 s on a 2-core CPU), so sizes step by 4: a few per run at most.
 _COMPACT = 4
-# ... and only once the queue has been empty for this many rounds, and only a batch of
-# at least this many slots per device: a smaller one's segments cost less than a compile.
-_TAIL_ROUNDS = 4
+# ... and only once the queue has been empty for this many rounds (128 periods: a tail
+# that long is a slow one, worth a compile), and only a batch of at least this many
+# slots per device: a smaller one's segments cost less than a compile.
+_TAIL_ROUNDS = 16
 _COMPACT_FROM = 1024
+# The pilot (module docstring) of a batch of at least _PILOT_FROM slots per device,
+# checked after _PILOT_ROUNDS segments: one compile more (1-3 s), only where it saves
+# 15/16 of the first batch's search for an attractor nobody has found yet.
+_PILOT = 16
+_PILOT_FROM = 2048
+_PILOT_ROUNDS = 16
 # Slots per device by default: a CPU core runs 4096 members' segment of 8 periods in
-# about 0.2 s, long enough that the host's round (a few ms) is lost in it.
-_DEFAULT_SLOTS_PER_DEVICE = 4096
+# about 0.2 s, long enough that the host's round (a few ms) is lost in it; a GPU needs
+# tens of thousands of members in flight to be busy (not measured here: no GPU was lent).
+_DEFAULT_SLOTS_PER_DEVICE = {"cpu": 4096}
+_DEFAULT_SLOTS_ACCELERATOR = 65536
 
 
-def default_batch(members: int, devices: int) -> int:
-    """Slots: 4096 per device, at most the members, a multiple of 8 x devices."""
-    return _round_up(min(members, _DEFAULT_SLOTS_PER_DEVICE * devices), LANES * devices)
+def default_batch(members: int, devices: int, platform: str = "cpu") -> int:
+    """Slots: 4096 per CPU device (65536 per GPU or TPU), at most the members, a
+    multiple of 8 x devices."""
+    per_device = _DEFAULT_SLOTS_PER_DEVICE.get(platform, _DEFAULT_SLOTS_ACCELERATOR)
+    return _round_up(min(members, per_device * devices), LANES * devices)
 
 
 def _round_up(n: int, quantum: int) -> int:
@@ -117,8 +138,7 @@ class QueueResult:
     slot_periods: int
 
 
-def _shardings(devices):
-    mesh = jax.sharding.Mesh(np.asarray(devices), ("batch",))
+def _shardings(mesh):
     P = jax.sharding.PartitionSpec
 
     def batch(leaf):
@@ -137,9 +157,11 @@ class _Queue:
     """The host's side of one run (module docstring)."""
 
     def __init__(self, members, plan, numbers, registry, batch, devices, progress):
-        self.members, self.plan, self.registry, self.progress = members, plan, registry, progress
+        self.members, self.registry, self.progress = members, registry, progress
+        mesh = jax.sharding.Mesh(np.asarray(devices), ("batch",))
+        self.plan = dataclasses.replace(plan, mesh=mesh)
         self.dtype = np.dtype(plan.precision)
-        self.batch_of, self.replicated = _shardings(devices)
+        self.batch_of, self.replicated = _shardings(mesh)
         self.quantum = LANES * len(devices)
         self.numbers = dict(numbers)
         self.box_given = dict(self.numbers.pop("given", None) or {})
@@ -150,8 +172,8 @@ class _Queue:
         self.age = np.zeros(n, np.int32)
         self.taken = np.zeros(members.groups, np.int64)  # states admitted, per group
         self.turn = 0  # the group the round-robin starts at
-        # Slots one group may hold while others wait (`admit`).
-        self.cap = max(2 * -(-batch // members.groups), LANES)
+        self.finished = 0  # members done so far
+        self.returned = np.zeros(0, np.int64)  # members sent back to the queue (pilot)
         self.segments = 0
         self.slot_periods = 0
         self.resize(batch, None)
@@ -162,13 +184,13 @@ class _Queue:
 
     def resize(self, size: int, keep):
         """A batch of `size` slots: empty, or the slots `keep` of the current one."""
-        if keep is None:
+        if keep is None or len(keep) == 0:
             self.carry = self._put(empty_carry(self.plan, size, self.dtype))
             self.member = np.full(size, -1, np.int64)
             self.start = np.zeros(size, np.int64)
         else:
             index = np.concatenate([keep, np.full(size - len(keep), keep[0])])
-            self.carry = self._put(gather_jit(self.carry, index))
+            self.carry = gather_jit(self.plan, self.carry, self._put(index))
             self.member = np.where(np.arange(size) < len(keep), self.member[index], -1)
             self.start = self.start[index]
             self.carry = refill_jit(
@@ -214,12 +236,16 @@ class _Queue:
         chaotic attractor (hundreds of periods) would otherwise fill the batch with its
         own members, all searching, before the first has located it."""
         groups, states = self.members.groups, self.members.states.shape[0]
+        # Members sent back by the pilot first: their attractors are known by now.
+        again, self.returned = self.returned[:free], self.returned[free:]
+        free -= len(again)
         waiting = states - self.taken
         if free <= 0 or not waiting.any():
-            return np.zeros(0, np.int64)
+            return np.sort(again)
         busy = self.member[self.member >= 0]
         in_flight = np.bincount(busy % groups, minlength=groups)
-        allowed = np.minimum(waiting, np.maximum(self.cap - in_flight, 0))
+        cap = max(2 * -(-self.size // groups), LANES)  # slots one group may hold
+        allowed = np.minimum(waiting, np.maximum(cap - in_flight, 0))
         take = self._round_robin(allowed, free)
         if take.sum() < free:
             take += self._round_robin(waiting - take, free - int(take.sum()))
@@ -230,7 +256,7 @@ class _Queue:
         self.taken += take
         self.turn = (self.turn + 1) % groups
         order = np.concatenate(rows) * groups + np.concatenate(cols)
-        return np.sort(order)
+        return np.sort(np.concatenate([again, order]))
 
     def _round_robin(self, allowed: np.ndarray, count: int) -> np.ndarray:
         """How many of `count` members each group gives, one per group in turn from
@@ -306,6 +332,7 @@ class _Queue:
             else:
                 self.attractor[member] = self._aperiodic(slot, g, read)
         self.progress.finished(len(slots))
+        self.finished += len(slots)
         self.fill(done)
 
     def _periodic(self, report, slot, group, read) -> int:
@@ -352,20 +379,44 @@ class _Queue:
         self.registry.cells = dataclasses.replace(
             self.registry.cells, lower=tuple(lower), upper=tuple(upper)
         )
-        self.carry = forget_cells_jit(self.carry)
+        self.carry = forget_cells_jit(self.plan, self.carry)
+
+    def waiting(self) -> bool:
+        return bool(self.taken.sum() < self.members.count or len(self.returned))
+
+    def pilot(self) -> None:
+        """Keep 1/16 of the busy members (the first), send the others back to the queue
+        to start again later (module docstring)."""
+        busy = np.flatnonzero(self.member >= 0)
+        size = _round_up(self.size // _PILOT, self.quantum)
+        keep, back = busy[:size], busy[size:]
+        self.returned = np.sort(np.concatenate([self.member[back], self.returned]))
+        self.resize(size, keep)
+        self.pilot_from = self.finished
 
     def busy(self) -> int:
         return int(np.sum(self.member >= 0))
 
     def run(self) -> QueueResult:
+        full = self.size
         self.fill(np.ones(self.size, bool))
         if self.numbers["lower"] is None:
             self.pilot_box()
         drained = 0  # rounds since the queue emptied
+        piloting = False
         while self.busy():
             self.round()
+            large = full >= _PILOT_FROM * self.quantum // LANES
+            stuck = self.finished < self.size // 2
+            if large and self.segments == _PILOT_ROUNDS and stuck:
+                self.pilot()
+                piloting = True
+            elif piloting and self.finished - self.pilot_from >= self.size:
+                self.resize(full, np.flatnonzero(self.member >= 0))
+                self.fill(self.member < 0)
+                piloting = False
             busy = self.busy()
-            drained = drained + 1 if self.taken.sum() >= self.members.count else 0
+            drained = 0 if self.waiting() else drained + 1
             # A short tail (members admitted last, settling within a few segments) ends
             # before it is worth a compile; a slow one is moved to a smaller batch.
             large = self.size >= _COMPACT_FROM * self.quantum // LANES
@@ -396,12 +447,14 @@ def run_queue(
 
     `numbers`: the traced settings of a segment (`tol`, `home_tol`, `horizon`,
     `max_periods`, `lower`, `upper`, numpy scalars and arrays in the working precision).
-    `batch`: slots (default `default_batch`), rounded up to a multiple of 8 x the local
-    device count. `progress`: an object with `finished(n)` (members done), or None.
+    `batch`: slots (default `default_batch`: 4096 per CPU device, 65536 per GPU), rounded
+    up to a multiple of 8 x the local device count. `progress`: an object with
+    `finished(n)` (members done), or None.
     """
     devices = jax.local_devices()
     quantum = LANES * len(devices)
-    size = default_batch(members.count, len(devices)) if batch is None else batch
+    platform = devices[0].platform
+    size = default_batch(members.count, len(devices), platform) if batch is None else batch
     size = _round_up(min(size, _round_up(members.count, quantum)), quantum)
     if progress is None:
         progress = _Silent()

@@ -38,58 +38,96 @@ def _colour(k: int) -> str:
     return PALETTE[k % len(PALETTE)]
 
 
-def plot_attractor_basins(result, path: str, *, zoom=None, points: bool = True) -> None:
-    """The basins of a grid `result` (an `Attractors` over two initial-state axes), one
-    colour per attractor, light grey unsettled, black diverged; each attractor's section
-    points on top (`points`). `zoom`: (x0, x1, y0, y1) limits of an inset of the same
-    labels (a boundary looked at closer)."""
-    from matplotlib.colors import BoundaryNorm, ListedColormap
-    from matplotlib.patches import Patch
-
+def _grid(result):
+    """(x name, y name, x values, y values, labels (len x, len y)) of a grid result, the
+    state's first component horizontal."""
     if result.kind != "grid" or len(result.axes) != 2:
         raise InputError(
             "plot_attractor_basins needs a grid over two initial-state components, got "
             f"{result.kind} initial states with axes {list(result.axes) or 'none'}"
         )
-    plt = pyplot()
     names = list(result.axes)
     order = [f"{n}0" for n in result.state_names if f"{n}0" in names]
     labels = np.asarray(result.labels)
     if names != order:
         labels = labels.T
     x_name, y_name = order
-    x, y = result.axes[x_name], result.axes[y_name]
+    return x_name, y_name, result.axes[x_name], result.axes[y_name], labels
+
+
+def _same_colours(result, other):
+    """Labels of `other` recoloured as `result`'s attractors: each attractor of `other`
+    takes the label of `result`'s attractor of the same kind and period nearest to it
+    (Hausdorff distance of the section points), a label beyond them if none is."""
+    from .._basins.set_distance import hausdorff
+
+    codes = np.asarray(other.labels).copy()
+    spare = len(result.attractors) + 1
+    for a in other.attractors:
+        candidates = [
+            (hausdorff(a.points, b.points, result.angles), b.id)
+            for b in result.attractors
+            if b.kind == a.kind and b.period == a.period
+        ]
+        best = min(candidates, default=(np.inf, None))
+        target = best[1] if best[0] < 0.05 * (1 + np.abs(a.points).max()) else None
+        if target is None:
+            target, spare = spare, spare + 1
+        codes[np.asarray(other.labels) == a.id] = target
+    return codes
+
+
+def plot_attractor_basins(result, path: str, *, zoom=None, points: bool = True) -> None:
+    """The basins of a grid `result` (an `Attractors` over two initial-state axes), one
+    colour per attractor, light grey unsettled, black diverged; each attractor's section
+    points on top (`points`). `zoom`: a second `Attractors` over a smaller box of the
+    same plane (computed at its own resolution), drawn beside it in the same colours,
+    its box outlined on the first panel (a boundary looked at closer)."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+
+    plt = pyplot()
+    x_name, y_name, x, y, labels = _grid(result)
     k = len(result.attractors)
-    colours = [_DIVERGED, _UNSETTLED] + [_colour(i) for i in range(k)]
-    codes = labels + 1  # -1 diverged -> 0, 0 unsettled -> 1, label i -> i + 1
+    panels = [(x, y, labels)]
+    if zoom is not None:
+        zx_name, zy_name, zx, zy, _ = _grid(zoom)
+        codes = _same_colours(result, zoom)
+        if list(zoom.axes) != [zx_name, zy_name]:
+            codes = codes.T
+        panels.append((zx, zy, codes))
+        k = max(k, int(codes.max()))
+    colours = [_DIVERGED, _UNSETTLED] + [_colour(i) for i in range(max(k, 1))]
     cmap = ListedColormap(colours)
     norm = BoundaryNorm(np.arange(len(colours) + 1) - 0.5, len(colours))
-    panels = 2 if zoom is not None else 1
-    fig, axes = plt.subplots(1, panels, figsize=(6.2 * panels + 2.2, 5.2), dpi=120, squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(6.2 * len(panels) + 2.2, 5.2), dpi=120, squeeze=False
+    )
     axes = list(axes[0])
-    for ax in axes:
-        ax.pcolormesh(edges(x), edges(y), codes.T, cmap=cmap, norm=norm, rasterized=True)
+    for ax, (px, py, codes) in zip(axes, panels):
+        # -1 diverged -> 0, 0 unsettled -> 1, label i -> i + 1
+        ax.pcolormesh(edges(px), edges(py), (codes + 1).T, cmap=cmap, norm=norm, rasterized=True)
         ax.set_xlabel(AXIS_LABELS.get(x_name, x_name))
         ax.set_ylabel(AXIS_LABELS.get(y_name, y_name))
     if points:
         i, j = result.state_names.index(x_name[:-1]), result.state_names.index(y_name[:-1])
         for a in result.attractors:
             axes[0].plot(
-                a.points[:, i],
-                a.points[:, j],
-                "o",
-                ms=3.5,
-                mfc="white",
-                mec="black",
-                mew=0.7,
-                ls="none",
-            )
+                a.points[:, i], a.points[:, j], "o", ms=3.5, mfc="white",
+                mec="black", mew=0.7, ls="none",
+            )  # fmt: skip
+            axes[0].set_xlim(x.min(), x.max())
+            axes[0].set_ylim(y.min(), y.max())
     if zoom is not None:
-        x0, x1, y0, y1 = zoom
-        axes[1].set_xlim(x0, x1)
-        axes[1].set_ylim(y0, y1)
-        axes[1].set_title("zoom", fontsize=9)
-        axes[0].add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="white", lw=1.2))
+        zx, zy = panels[1][0], panels[1][1]
+        axes[0].add_patch(
+            plt.Rectangle(
+                (zx.min(), zy.min()), np.ptp(zx), np.ptp(zy), fill=False, ec="white", lw=1.2
+            )
+        )
+        axes[1].set_title(
+            f"zoom: {len(zx)} x {len(zy)} initial states in the white box", fontsize=9
+        )
     handles = [Patch(color=_colour(a.id - 1), label=_name(a)) for a in result.attractors]
     if result.unsettled:
         handles.append(Patch(color=_UNSETTLED, label=f"unsettled ({100 * result.unsettled:.1f}%)"))
@@ -97,7 +135,9 @@ def plot_attractor_basins(result, path: str, *, zoom=None, points: bool = True) 
         handles.append(Patch(color=_DIVERGED, label=f"diverged ({100 * result.diverged:.1f}%)"))
     axes[-1].legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fixed = ", ".join(f"{n}={float(getattr(result.model, n)):g}" for n in _parameters(result))
-    axes[0].set_title(f"basins of attraction, attractors found ({fixed})", fontsize=9)
+    axes[0].set_title(
+        f"basins, attractors found ({fixed}; {len(x)} x {len(y)} initial states)", fontsize=9
+    )
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
