@@ -22,7 +22,15 @@ github.com/utkarsh530/GPUODEBenchmarks)?
    and float64: first call (compile + run) and a second call.
 3. Lyapunov map: `jaxpend.lyapunov_map` at 512 x 512 (A in [1.0, 1.6], omega in
    [0.5, 0.9]), transient 200 + 500 periods, float64 (the default) and float32.
+4. Attractors (docs/attractors.md): a 512 x 512 basin grid of the paper's pendulum at
+   A = 1.35 by `find_attractors` (members stop when home) beside `basins` (300 + 200
+   periods for every member), labels compared; basin fractions of 10^4 random states
+   at each of 100 values of gamma with matching (`global_continuation`, the
+   double-well Duffing of benchmarks/attractors_continuation.py); pybasin's Duffing
+   case (x'' + 0.08 x' + x^3 = 0.2 cos t, 10^4 states), for the ratio against
+   pybasin's own GPU figure where one is at hand. First and second calls.
 
+`--parts` chooses among lorenz, scaling, lyapunov, attractors (default: all).
 `--budget` seconds (default 420) caps the run: scaling sizes that would start after
 55% of it, and Lyapunov runs after all of it, are recorded as skipped (each compile
 counts: the first call of every new size compiles). Results:
@@ -216,7 +224,64 @@ def lyapunov(grid, precisions, periods, transient, deadline):
     return rows
 
 
-def main(smoke=False, budget=420.0, out_dir=None):
+def attractors(side, samples, values, deadline):
+    """Part 4 (module docstring): find_attractors beside basins, a continuation, and
+    pybasin's Duffing case, each called twice (compile, then warm)."""
+    import jaxpend
+
+    rows = {}
+    grid = {"theta0": np.linspace(-3.14, 3.14, side), "v0": np.linspace(-3, 3, side)}
+
+    def timed_twice(name, call):
+        if time.perf_counter() > deadline:
+            rows[name] = {"skipped": "over the time budget"}
+            return None
+        out, first = _timed(call)
+        _, second = _timed(call)
+        rows[name] = {"first_call_s": first, "second_call_s": second}
+        print("attractors", name, rows[name], flush=True)
+        return out
+
+    found = timed_twice(
+        "find_attractors_grid", lambda: jaxpend.find_attractors(A=1.35, quiet=True, **grid)
+    )
+    fixed = timed_twice("basins_grid", lambda: jaxpend.basins(A=1.35, quiet=True, **grid))
+    if found is not None and fixed is not None:
+        both = (found.labels > 0) & (fixed.labels > 0)
+        pairs = {(int(a), int(b)) for a, b in zip(found.labels[both], fixed.labels[both])}
+        rows["labels"] = {
+            "both_settled": int(both.sum()),
+            "label_pairs": sorted(pairs),  # one pair per attractor when they agree
+            "mean_periods": float(found.periods.mean()),
+        }
+        rows["basins_over_attractors"] = (
+            rows["basins_grid"]["second_call_s"] / rows["find_attractors_grid"]["second_call_s"]
+        )
+    well = jaxpend.Duffing(delta=0.15, alpha=-1.0, beta=1.0, gamma=0.2, omega=1.0)
+    timed_twice(
+        "continuation",
+        lambda: jaxpend.global_continuation(
+            well, gamma=np.linspace(0.1, 0.4, values), x0=(-2.2, 2.2), v0=(-2.2, 2.2),
+            samples=samples, threshold=0.3, quiet=True,
+        ),
+    )  # fmt: skip
+    five = jaxpend.Duffing(delta=0.08, alpha=0.0, beta=1.0, gamma=0.2, omega=1.0)
+    result = timed_twice(
+        "pybasin_duffing",
+        lambda: jaxpend.find_attractors(
+            five, x0=(-1, 1), v0=(-0.5, 1), samples=samples, seed=0, quiet=True
+        ),
+    )
+    if result is not None:
+        rows["pybasin_duffing"]["fractions"] = sorted(
+            (a.period, a.fraction) for a in result.attractors
+        )
+    return rows
+
+
+def main(
+    smoke=False, budget=420.0, out_dir=None, parts=("lorenz", "scaling", "lyapunov", "attractors")
+):
     start = time.perf_counter()
     deadline = start + budget
     info = C.machine_info()
@@ -236,14 +301,21 @@ def main(smoke=False, budget=420.0, out_dir=None):
         "smoke": smoke,
         "published": PUBLISHED,
     }
-    results["lorenz"] = lorenz(lorenz_sizes, repeats)
-    # Scaling may use the budget up to 55%, the Lyapunov map the rest.
-    results["scaling"] = scaling(
-        scale_sizes, ("float32", "float64"), transient, samples, start + 0.55 * budget
-    )
-    results["lyapunov_map"] = lyapunov(
-        lyap_grid, ("float64", "float32"), lyap_periods, lyap_transient, deadline
-    )
+    if "lorenz" in parts:
+        results["lorenz"] = lorenz(lorenz_sizes, repeats)
+    # Scaling may use the budget up to 55%, the Lyapunov map and the attractors the rest.
+    if "scaling" in parts:
+        results["scaling"] = scaling(
+            scale_sizes, ("float32", "float64"), transient, samples, start + 0.55 * budget
+        )
+    if "lyapunov" in parts:
+        results["lyapunov_map"] = lyapunov(
+            lyap_grid, ("float64", "float32"), lyap_periods, lyap_transient,
+            start + (0.8 if "attractors" in parts else 1.0) * budget,
+        )  # fmt: skip
+    if "attractors" in parts:
+        side, states, values = (32, 200, 4) if smoke else (512, 10000, 100)
+        results["attractors"] = attractors(side, states, values, deadline)
     results["total_s"] = time.perf_counter() - start
     card = re.sub(r"[^A-Za-z0-9]+", "_", kind).strip("_").lower() or platform
     out_dir = out_dir or (tempfile.mkdtemp() if smoke else C.RESULTS)
@@ -262,5 +334,11 @@ if __name__ == "__main__":
     parser.add_argument("--smoke", action="store_true", help="tiny sizes, any backend")
     parser.add_argument("--budget", type=float, default=420.0, help="seconds (default 420)")
     parser.add_argument("--out", default=None, help="folder for the JSON")
+    parser.add_argument(
+        "--parts",
+        nargs="+",
+        default=["lorenz", "scaling", "lyapunov", "attractors"],
+        choices=["lorenz", "scaling", "lyapunov", "attractors"],
+    )
     args = parser.parse_args()
-    main(smoke=args.smoke, budget=args.budget, out_dir=args.out)
+    main(smoke=args.smoke, budget=args.budget, out_dir=args.out, parts=tuple(args.parts))

@@ -1,7 +1,7 @@
 #!/bin/sh
 # Redraws every figure committed under docs/figures/ (the README and docs/ show them).
 # Run from the repository root after `make demo`: sh docs/make_figures.sh
-# About 6 minutes on a 2-core CPU. The npz files go to a temporary directory.
+# About 9 minutes on a 2-core CPU. The npz files go to a temporary directory.
 set -e
 BIN=.venv/bin
 OUT=docs/figures
@@ -37,4 +37,13 @@ $BIN/jaxpend cascade --A 1.28:1.50 --omega 0.615:0.675:25 --period 1 --diagram-p
     --out "$TMP/curves.npz" --plot "$OUT/doubling_curves.png" > /dev/null
 $BIN/jaxpend continue --model duffing --alpha 1 --beta 1 --delta 0.2 --gamma 1 --omega 1.0:2.6 \
     --max-points 300 --out "$TMP/duffing_branch.npz" --plot "$OUT/duffing_folds.png" > /dev/null
+# Attractors found (docs/attractors.md, README): the five Duffing attractors' basins,
+# basin fractions over gamma through the double well's tipping point, a fractal
+# boundary zoomed (the forced pendulum's Wada basins).
+$BIN/jaxpend attractors --model duffing --delta 0.08 --alpha 0 --beta 1 --gamma 0.2 --omega 1 \
+    --x0 -1:1:400 --v0 -0.5:1:300 --plot "$OUT/attractors_basins.png" --quiet > /dev/null
+$BIN/jaxpend attractors --model duffing --delta 0.15 --alpha -1 --beta 1 --omega 1 \
+    --gamma 0.1:0.4:100 --x0 -2.2:2.2 --v0 -2.2:2.2 --samples 10000 --threshold 0.3 \
+    --plot "$OUT/attractors_fractions.png" --quiet > /dev/null
+$BIN/python docs/attractor_zoom.py "$OUT/attractors_zoom.png" > /dev/null
 rm -rf "$TMP"

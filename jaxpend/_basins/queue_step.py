@@ -220,12 +220,19 @@ def _segment(plan: QueuePlan, model, carry: QueueCarry, tables: Tables, numbers:
     sets = jnp.moveaxis(tables.cells[carry.group], 0, -1)
     recurrences, locate = plan.recurrences, plan.locate
 
+    # The integration alone in the loop over periods (the cells are read afterwards: a
+    # loop body holding the bitsets as well ran 1.5-2x slower on XLA's CPU backend).
     def one_period(j, state):
-        y, samples, turns, seen, located, streak, locating, home, home_streak = state
+        y, samples, turns = state
         y = advance_one_period(term, plan.stepper, plan.steps_per_period, y, j)
         y, turn = wrap_angles(y, plan.angles)
         samples = jax.lax.dynamic_update_index_in_dim(samples, y, j, 0)
         turns = jax.lax.dynamic_update_index_in_dim(turns, turn, j, 0)
+        return y, samples, turns
+
+    def one_sample(j, state):
+        seen, located, streak, locating, home, home_streak = state
+        y = jax.lax.dynamic_index_in_dim(samples, j, 0, keepdims=False)
         cell = cell_index(y, plan.counts, lower, upper)
         # Recurrences: consecutive samples in cells this member has visited before.
         streak = jnp.where(has_bit(seen, cell), streak + 1, 0)
@@ -242,15 +249,13 @@ def _segment(plan: QueuePlan, model, carry: QueueCarry, tables: Tables, numbers:
         home_streak = jnp.where(entry >= 0, jnp.where(entry == home, home_streak + 1, 1), 0).astype(
             jnp.int32
         )
-        return y, samples, turns, seen, located, streak, locating, entry, home_streak
+        return seen, located, streak, locating, entry, home_streak
 
     k = plan.segment
     samples = jnp.zeros((k, *carry.y.shape), dtype)
     turns = jnp.zeros((k, size), jnp.int32)
+    y, samples, turns = jax.lax.fori_loop(0, k, one_period, (carry.y, samples, turns))
     state = (
-        carry.y,
-        samples,
-        turns,
         carry.seen,
         carry.located,
         carry.streak,
@@ -258,8 +263,7 @@ def _segment(plan: QueuePlan, model, carry: QueueCarry, tables: Tables, numbers:
         carry.home,
         carry.home_streak,
     )
-    state = jax.lax.fori_loop(0, k, one_period, state)
-    y, samples, turns, seen, located, streak, locating, home, home_streak = state
+    seen, located, streak, locating, home, home_streak = jax.lax.fori_loop(0, k, one_sample, state)
     history = jnp.concatenate([carry.history[k:], samples], axis=0)
     turn_history = jnp.concatenate([carry.turns[k:], turns], axis=0)
     age = carry.age + k

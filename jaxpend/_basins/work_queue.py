@@ -15,13 +15,14 @@ So a member costs the periods it needs, not a fixed transient: a basin grid cost
 its members need, its slowest only for themselves. Two adjustments of the batch keep
 the slots busy with useful work:
 
-- the pilot (`_PILOT`): when fewer than half of a large first batch have finished
-  after 128 periods (they are all searching for an attractor nobody has found yet: a
-  chaotic one takes hundreds of periods to locate, while even weakly damped cycles
-  settle within 100), all but 1/16 of its members go back to the queue, to start
-  again from their initial state later, and the batch shrinks to 1/16 until as many
-  members have finished as it holds; by then the first attractors are known, the full
-  batch comes back and its members go home;
+- the pilot (`_PILOT`): a large batch starts 1/16 as large, until as many members have
+  finished as it holds; by then the first attractors are known, the full batch comes
+  and its members go home, rather than all searching at once for attractors nobody
+  has found yet (a chaotic one, or an invariant circle, takes its first members
+  hundreds of periods to locate). A full batch that stalls all the same (after 48
+  periods, fewer than 1% of its slots finished in the last 24 while more than half
+  are busy) sends all but 1/16 of its members back to the queue, to start again from
+  their initial states later, and shrinks to the pilot;
 - the tail (`_COMPACT`): when the queue is empty and few slots are still busy, the busy
   ones are gathered into a batch 4 times smaller, so that the tail of slow members does
   not keep a whole batch running.
@@ -71,12 +72,15 @@ _COMPACT = 4
 # slots per device: a smaller one's segments cost less than a compile.
 _TAIL_ROUNDS = 16
 _COMPACT_FROM = 1024
-# The pilot (module docstring) of a batch of at least _PILOT_FROM slots per device,
-# checked after _PILOT_ROUNDS segments: one compile more (1-3 s), only where it saves
-# 15/16 of the first batch's search for an attractor nobody has found yet.
+# The pilot (module docstring): a batch of at least _PILOT_FROM slots per device, for at
+# least 4 pilots' worth of members, starts _PILOT times smaller; one compile more (2-4 s
+# here), against up to 15/16 of the first batch searching for attractors nobody has
+# found yet. A full batch stalls when, from _PILOT_ROUNDS segments on, the last
+# _STALL_ROUNDS saw fewer than 1% of its slots finish while more than half are busy.
 _PILOT = 16
 _PILOT_FROM = 2048
-_PILOT_ROUNDS = 16
+_PILOT_ROUNDS = 6
+_STALL_ROUNDS = 3
 # Slots per device by default: a CPU core runs 4096 members' segment of 8 periods in
 # about 0.2 s, long enough that the host's round (a few ms) is lost in it; a GPU needs
 # tens of thousands of members in flight to be busy (not measured here: no GPU was lent).
@@ -399,18 +403,31 @@ class _Queue:
 
     def run(self) -> QueueResult:
         full = self.size
+        large = full >= _PILOT_FROM * self.quantum // LANES
+        piloting = piloted = False
+        if large and self.members.count >= 4 * (full // _PILOT):
+            # Start with the pilot: its members find the attractors, the full batch's
+            # then go home (module docstring).
+            self.resize(_round_up(full // _PILOT, self.quantum), None)
+            self.pilot_from = 0
+            piloting = piloted = True
         self.fill(np.ones(self.size, bool))
         if self.numbers["lower"] is None:
             self.pilot_box()
         drained = 0  # rounds since the queue emptied
-        piloting = False
+        history = []  # members finished after each round
         while self.busy():
             self.round()
-            large = full >= _PILOT_FROM * self.quantum // LANES
-            stuck = self.finished < self.size // 2
-            if large and self.segments == _PILOT_ROUNDS and stuck:
+            history.append(self.finished)
+            if (
+                large
+                and not piloted
+                and len(history) > _PILOT_ROUNDS
+                and history[-1] - history[-1 - _STALL_ROUNDS] < self.size // 100
+                and self.busy() > self.size // 2
+            ):
                 self.pilot()
-                piloting = True
+                piloting = piloted = True
             elif piloting and self.finished - self.pilot_from >= self.size:
                 self.resize(full, np.flatnonzero(self.member >= 0))
                 self.fill(self.member < 0)
