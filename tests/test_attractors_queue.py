@@ -61,6 +61,7 @@ NUMBERS = {
     "max_periods": np.int32(10**6),
     "lower": np.array([-np.pi, -4.0]),
     "upper": np.array([np.pi, 4.0]),
+    "long": np.bool_(True),
 }
 
 
@@ -166,6 +167,19 @@ def _history(values, rows):
 def test_settled_period(values, age, expected):
     period = _settled(_history(values, 32), jnp.asarray([age], jnp.int32), 1e-6, 1e-3)
     assert int(period[0]) == expected
+
+
+def test_long_periods_are_looked_for_when_asked():
+    """A 20-cycle (max_period 24, min_repeat 8: the long search over 24 rows) is found
+    only by the long search, every few segments in the queue."""
+    values = np.tile(np.linspace(0.0, 1.9, 20), 3)[-48:]
+    history = _history(values, 48)
+    age = jnp.asarray([60], jnp.int32)
+    for long, expected in ((True, 20), (False, 0)):
+        period = jax.jit(
+            lambda h, a, flag: settled_period(h, a, 1e-6, 24, 8, (), 1e-3, flag)
+        )(history, age, jnp.asarray(long))
+        assert int(period[0]) == expected
 
 
 def test_section_cells_and_bitsets():

@@ -280,6 +280,7 @@ def _segment(plan: QueuePlan, model, carry: QueueCarry, tables: Tables, numbers:
         plan.min_repeat,
         plan.angles,
         numbers["match_tol"],
+        numbers["long"],
     )
     point, winding = cycle_point(history, turn_history, found)
     latest = history[history.shape[0] - plan.consecutive :]

@@ -47,24 +47,10 @@ def _distance(a, b, angles):
     return distance
 
 
-def settled_period(history, age, tol, max_period: int, min_repeat: int, angles, distinct):
-    """The settled period of each member, 0 for none (module docstring).
-
-    `history` (W, n, batch): the latest samples, oldest first (W >= `history_length`);
-    `age` (batch,): samples recorded so far (rows before them are not read); `tol` the
-    period tolerance (max-norm, angles modulo 2 pi); `distinct`: the distance within
-    which a cycle's points count as one (the attractors' `match_tol`).
-
-    A member converging to a cycle with a multiplier near -1 (or e^(2 pi i / q)) repeats
-    with lag q p sooner than with lag p: its lag-2 differences shrink by |1 - mu^2|
-    while its lag-1 differences shrink only by |1 - mu|. So a period is refused while
-    the last p samples repeat within `distinct` with a proper divisor q of p as lag:
-    such a member is still converging to the shorter cycle and is tested again at the
-    next segment (a true cycle whose points are that close, within a sliver of a
-    period doubling, stays unsettled).
-    """
+def _search(history, age, tol, lowest, highest, evidence, min_repeat, angles, distinct):
+    """(the smallest period in [lowest, highest] over the last `evidence` rows, 0 where
+    none; whether it is refused), see `settled_period`."""
     rows = history.shape[0]
-    evidence = max(max_period, min_repeat)
     now = history[rows - evidence :]
     # Row r of `now` is the sample evidence - 1 - r periods before the newest.
     back = jnp.arange(evidence - 1, -1, -1, dtype=jnp.int32)
@@ -75,14 +61,15 @@ def settled_period(history, age, tol, max_period: int, min_repeat: int, angles, 
 
     def body(k, period):
         # Descending, so that the smallest matching p is written last.
-        p = jnp.asarray(max_period - k, jnp.int32)
+        p = jnp.asarray(highest - k, jnp.int32)
         repeats = lag_distance(p) <= tol
         need = jnp.maximum(p, min_repeat)
         counted = (back < need)[:, None]
         ok = jnp.all(repeats | ~counted, axis=0) & (age >= need + p)
         return jnp.where(ok, p, period)
 
-    period = jax.lax.fori_loop(0, max_period, body, jnp.zeros(history.shape[2:], jnp.int32))
+    zero = jnp.zeros(history.shape[2:], jnp.int32)
+    period = jax.lax.fori_loop(0, highest - lowest + 1, body, zero)
 
     def refuse(k, refused):
         q = jnp.asarray(k + 1, jnp.int32)
@@ -92,8 +79,50 @@ def settled_period(history, age, tol, max_period: int, min_repeat: int, angles, 
         divides = (q < period) & (period % q == 0)
         return refused | (divides & shorter)
 
-    refused = jax.lax.fori_loop(0, max_period - 1, refuse, jnp.zeros(history.shape[2:], jnp.bool_))
-    return jnp.where(refused, 0, period)
+    # A proper divisor of a period <= highest is at most highest // 2.
+    refused = jax.lax.fori_loop(0, highest // 2, refuse, jnp.zeros(period.shape, jnp.bool_))
+    return period, refused
+
+
+def settled_period(
+    history, age, tol, max_period: int, min_repeat: int, angles, distinct, long=True
+):
+    """The settled period of each member, 0 for none (module docstring).
+
+    `history` (W, n, batch): the latest samples, oldest first (W >= `history_length`);
+    `age` (batch,): samples recorded so far (rows before them are not read); `tol` the
+    period tolerance (max-norm, angles modulo 2 pi); `distinct`: the distance within
+    which a cycle's points count as one (the attractors' `match_tol`); `long` (a traced
+    bool): whether to look for periods longer than `min_repeat` too (the short ones,
+    read over `min_repeat` rows only, cost 1/16 of the long ones over `max_period`
+    rows, so the queue looks for long periods every few segments).
+
+    A member converging to a cycle with a multiplier near -1 (or e^(2 pi i / q)) repeats
+    with lag q p sooner than with lag p: its lag-2 differences shrink by |1 - mu^2|
+    while its lag-1 differences shrink only by |1 - mu|. So a period is refused while
+    the last p samples repeat within `distinct` with a proper divisor q of p as lag:
+    such a member is still converging to the shorter cycle and is tested again at the
+    next segment (a true cycle whose points are that close, within a sliver of a
+    period doubling, stays unsettled).
+    """
+    short_top = min(min_repeat, max_period)
+    short, refused = _search(
+        history, age, tol, 1, short_top, short_top, min_repeat, angles, distinct
+    )
+    if max_period > min_repeat:
+
+        def long_periods(_):
+            found, no = _search(
+                history, age, tol, min_repeat + 1, max_period, max_period, min_repeat,
+                angles, distinct,
+            )  # fmt: skip
+            return jnp.where(no, 0, found)
+
+        found = jax.lax.cond(jnp.asarray(long), long_periods, lambda _: jnp.zeros_like(short), None)
+    else:
+        found = jnp.zeros_like(short)
+    # The smallest period wins: a short one found, even refused, hides the long ones.
+    return jnp.where(short > 0, jnp.where(refused, 0, short), found)
 
 
 def cycle_point(history, turns, period):

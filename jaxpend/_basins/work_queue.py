@@ -71,6 +71,10 @@ _COMPACT = 4
 # that long is a slow one, worth a compile), and only a batch of at least this many
 # slots per device: a smaller one's segments cost less than a compile.
 _TAIL_ROUNDS = 16
+# Segments between two searches for periods longer than `min_repeat` (16 .. 64): such a
+# search costs 16 times a short one, a few periods' integration of every slot; a member
+# settled on a long cycle is found at most 3 segments later.
+_LONG_EVERY = 4
 _COMPACT_FROM = 1024
 # The pilot (module docstring): a batch of at least _PILOT_FROM slots per device, for at
 # least 4 pilots' worth of members, starts _PILOT times smaller; one compile more (2-4 s
@@ -295,7 +299,9 @@ class _Queue:
         if self.tables is None or self.registry.changed:
             self.write_tables()
         model = self._put(self.members.model(self.group))
-        numbers = jax.device_put(self.numbers, self.replicated)
+        # Periods longer than `min_repeat` are looked for every _LONG_EVERY segments.
+        numbers = dict(self.numbers, long=np.bool_(self.segments % _LONG_EVERY == 0))
+        numbers = jax.device_put(numbers, self.replicated)
         self.carry, report = segment_jit(self.plan, model, self.carry, self.tables, numbers)
         self.segments += 1
         self.slot_periods += self.size * self.plan.segment
