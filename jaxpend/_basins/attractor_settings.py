@@ -26,7 +26,7 @@ class AttractorSettings:
     Integration: `steps_per_period` (32), `precision` ("float64"), `solver` (None:
     Dopri8), as every sweep's. Periodic attractors: `tol` (None: 1e-6 in float64, 1e-4
     in float32), `max_period` (64), `min_repeat` (16), `match_tol` (1e-3). Early stop:
-    `segment` (8), `home_tol` (None: `match_tol`), `consecutive` (3), `max_periods`
+    `segment` (8), `home_tol` (None: 10 x `match_tol`), `consecutive` (3), `max_periods`
     (2000). Non-periodic attractors: `cells` (None: 32 per component of a 2-D state),
     `box` (None: from the first segment), `recurrences` (100), `locate` (128),
     `chaotic_hits` (16). `horizon` (1e6), `batch` (None: 4096 slots per CPU device, 65536 per GPU),
@@ -56,7 +56,7 @@ class AttractorSettings:
     segment: int = option(8, "drive periods between two checks of every member", minimum=1)
     home_tol: float | None = option(
         None,
-        "distance to a known cycle that sends a member home (default: match-tol)",
+        "distance to a known cycle that sends a member home (default: 10 x match-tol)",
         metavar="X",
     )
     consecutive: int = option(
@@ -112,7 +112,11 @@ class AttractorSettings:
         for name in ("tol", "match_tol", "horizon"):
             _positive(name, getattr(self, name))
         if self.home_tol is None:
-            object.__setattr__(self, "home_tol", float(self.match_tol))
+            # 10 x match_tol (1e-2): a member that close to a stable cycle for
+            # `consecutive` samples is deep in its basin; against home_tol = 1e-4 no
+            # label changed on the grids of benchmarks/attractors_home_tol.py, and the
+            # weakly damped Duffing's members run 25% fewer periods than at 1e-3.
+            object.__setattr__(self, "home_tol", 10.0 * float(self.match_tol))
         _positive("home_tol", self.home_tol)
         for name in ("tol", "match_tol", "home_tol", "horizon"):
             object.__setattr__(self, name, float(getattr(self, name)))

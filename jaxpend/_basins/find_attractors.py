@@ -8,7 +8,7 @@ integrated segment by segment (8 drive periods, fixed-step Dopri8 as every sweep
 each member tested after each segment on the device:
 
 1. **Home.** A member whose last `consecutive` (3) stroboscopic samples lie within
-   `home_tol` (1e-3) of the cycle of a periodic attractor already found, or whose last
+   `home_tol` (1e-2) of the cycle of a periodic attractor already found, or whose last
    `chaotic_hits` (16) samples lay in the cells of a non-periodic one, has reached it:
    it stops, and its slot takes the next member of the queue.
 2. **Periodic.** A member whose samples repeat with some lag p <= `max_period`
