@@ -1,0 +1,498 @@
+"""Members stop when they are home: a work queue over a fixed-size batch of slots.
+
+The members (every initial state at every parameter value, `Members`) wait in a queue;
+a batch of `batch` slots runs on the devices, sharded along the batch as the sweep
+engine's chunks are. Each round:
+
+1. the device integrates every slot for one segment of K drive periods and gives each
+   its verdict (`queue_step`: home, settled, located, diverged, unsettled, running);
+2. the host reads the verdicts (a few small arrays), registers the attractors that
+   settled members found (`Registry`), records every finished member, and puts the
+   next members of the queue into the freed slots (`refill`); when the registry
+   changed, it writes the device's tables anew.
+
+So a member costs the periods it needs, not a fixed transient: a basin grid costs what
+its members need, its slowest only for themselves. Two adjustments of the batch keep
+the slots busy with useful work:
+
+- the pilot (`_PILOT`): a large batch starts 1/16 as large, until as many members have
+  finished as it holds; by then the first attractors are known, the full batch comes
+  and its members go home, rather than all searching at once for attractors nobody
+  has found yet (a chaotic one, or an invariant circle, takes its first members
+  hundreds of periods to locate). A full batch that stalls all the same (after 48
+  periods, fewer than 1% of its slots finished in the last 24 while more than half
+  are busy) sends all but 1/16 of its members back to the queue, to start again from
+  their initial states later, and shrinks to the pilot;
+- the tail (`_COMPACT`): when the queue is empty and few slots are still busy, the busy
+  ones are gathered into a batch 4 times smaller, so that the tail of slow members does
+  not keep a whole batch running.
+
+Independence: stopping or replacing a member changes nothing in another's arithmetic.
+Every operation of a segment is elementwise over the batch, each device's share of the
+batch is a multiple of 8 members (no scalar remainder loop, `_core.defaults.LANES`),
+so a member's state after k periods is the same bits whatever its neighbours do, in
+whichever slot and whichever batch size it runs (`tests/test_attractors_queue.py`).
+
+The order of the queue interleaves the groups (member q is initial state q // G at
+parameter value q % G), so that every parameter value has members in the first batch,
+and its first attractors are found early.
+"""
+
+import dataclasses
+
+import jax
+import numpy as np
+
+from .._core.defaults import LANES
+from .queue_step import (
+    HOME_APERIODIC,
+    HOME_PERIODIC,
+    NEW_APERIODIC,
+    NEW_PERIODIC,
+    RUNNING,
+    QueuePlan,
+    Tables,
+    empty_carry,
+    forget_cells_jit,
+    gather_jit,
+    refill_jit,
+    segment_jit,
+)
+from .registry import Registry
+from .section_cells import cells_of_bits
+
+__all__ = ["Members", "QueueResult", "run_queue", "default_batch"]
+
+# The tail: once the queue is empty and at most 1/_COMPACT of the slots are busy, the
+# busy ones move to a batch that fits them. Each batch size is one compile of the
+# segment (2-4 s on a 2-core CPU), so sizes step by 4: a few per run at most.
+_COMPACT = 4
+# ... and only once the queue has been empty for this many rounds (128 periods: a tail
+# that long is a slow one, worth a compile), and only a batch of at least this many
+# slots per device: a smaller one's segments cost less than a compile.
+_TAIL_ROUNDS = 16
+# Segments between two searches for periods longer than `min_repeat` (16 .. 64): such a
+# search costs 16 times a short one, a few periods' integration of every slot; a member
+# settled on a long cycle is found at most 3 segments later.
+_LONG_EVERY = 4
+_COMPACT_FROM = 1024
+# The pilot (module docstring): a batch of at least _PILOT_FROM slots per device, for at
+# least 4 pilots' worth of members, starts _PILOT times smaller; one compile more (2-4 s
+# here), against up to 15/16 of the first batch searching for attractors nobody has
+# found yet. A full batch stalls when, from _PILOT_ROUNDS segments on, the last
+# _STALL_ROUNDS saw fewer than 1% of its slots finish while more than half are busy.
+_PILOT = 16
+_PILOT_FROM = 2048
+_PILOT_ROUNDS = 6
+_STALL_ROUNDS = 3
+# Slots per device by default: a CPU core runs 4096 members' segment of 8 periods in
+# about 0.2 s, long enough that the host's round (a few ms) is lost in it; a GPU needs
+# tens of thousands of members in flight to be busy (not measured here: no GPU was lent).
+_DEFAULT_SLOTS_PER_DEVICE = {"cpu": 4096}
+_DEFAULT_SLOTS_ACCELERATOR = 65536
+
+
+def default_batch(members: int, devices: int, platform: str = "cpu") -> int:
+    """Slots: 4096 per CPU device (65536 per GPU or TPU), at most the members, a
+    multiple of 8 x devices."""
+    per_device = _DEFAULT_SLOTS_PER_DEVICE.get(platform, _DEFAULT_SLOTS_ACCELERATOR)
+    return _round_up(min(members, per_device * devices), LANES * devices)
+
+
+def _round_up(n: int, quantum: int) -> int:
+    return max(quantum, -(-n // quantum) * quantum)
+
+
+@dataclasses.dataclass(frozen=True)
+class Members:
+    """Every member of a run: `states` (S, n) initial states at each of G parameter
+    values. `template`: the model (its fields the fixed parameters); `swept`: {name:
+    (G,) values} of the parameters that vary (empty for one parameter value).
+
+    Member q is state q // G at parameter value q % G (the groups interleaved)."""
+
+    template: object
+    swept: dict
+    states: np.ndarray
+    groups: int
+
+    @property
+    def count(self) -> int:
+        return self.groups * self.states.shape[0]
+
+    def model(self, group: np.ndarray):
+        """The model of slots whose groups are `group` (B,): swept fields per slot,
+        fixed ones 0-d (shared, as the sweep engine's grids have them)."""
+        from ..models._base import parameter_names
+
+        fields = {}
+        for name in parameter_names(self.template):
+            if name in self.swept:
+                fields[name] = np.asarray(self.swept[name], float)[group]
+            else:
+                fields[name] = np.asarray(getattr(self.template, name))
+        return type(self.template)(**fields)
+
+
+@dataclasses.dataclass(frozen=True)
+class QueueResult:
+    """Per member (in queue order, q): `code` the final verdict (`queue_step.CODES`),
+    `attractor` the registry's id (-1: none), `age` the periods it ran."""
+
+    code: np.ndarray
+    attractor: np.ndarray
+    age: np.ndarray
+    segments: int
+    slot_periods: int
+
+
+def _shardings(mesh):
+    P = jax.sharding.PartitionSpec
+
+    def batch(leaf):
+        return jax.sharding.NamedSharding(mesh, P(*([None] * (np.ndim(leaf) - 1)), "batch"))
+
+    return batch, jax.sharding.NamedSharding(mesh, P())
+
+
+def _put(tree, batch, replicated):
+    return jax.tree_util.tree_map(
+        lambda leaf: jax.device_put(leaf, batch(leaf) if np.ndim(leaf) else replicated), tree
+    )
+
+
+class _Queue:
+    """The host's side of one run (module docstring)."""
+
+    def __init__(self, members, plan, numbers, registry, batch, devices, progress):
+        self.members, self.registry, self.progress = members, registry, progress
+        mesh = jax.sharding.Mesh(np.asarray(devices), ("batch",))
+        self.plan = dataclasses.replace(plan, mesh=mesh)
+        self.dtype = np.dtype(plan.precision)
+        self.batch_of, self.replicated = _shardings(mesh)
+        self.quantum = LANES * len(devices)
+        self.numbers = dict(numbers)
+        self.box_given = dict(self.numbers.pop("given", None) or {})
+        self.horizon = float(numbers["horizon"])
+        n = members.count
+        self.code = np.full(n, RUNNING, np.int8)
+        self.attractor = np.full(n, -1, np.int32)
+        self.age = np.zeros(n, np.int32)
+        self.taken = np.zeros(members.groups, np.int64)  # states admitted, per group
+        self.turn = 0  # the group the round-robin starts at
+        self.finished = 0  # members done so far
+        self.returned = np.zeros(0, np.int64)  # members sent back to the queue (pilot)
+        self.segments = 0
+        self.slot_periods = 0
+        self.resize(batch, None)
+        self.tables = None
+
+    def _put(self, tree):
+        return _put(tree, self.batch_of, self.replicated)
+
+    def resize(self, size: int, keep):
+        """A batch of `size` slots: empty, or the slots `keep` of the current one."""
+        if keep is None or len(keep) == 0:
+            self.carry = self._put(empty_carry(self.plan, size, self.dtype))
+            self.member = np.full(size, -1, np.int64)
+            self.start = np.zeros(size, np.int64)
+        else:
+            index = np.concatenate([keep, np.full(size - len(keep), keep[0])])
+            self.carry = gather_jit(self.plan, self.carry, self._put(index))
+            self.member = np.where(np.arange(size) < len(keep), self.member[index], -1)
+            self.start = self.start[index]
+            self.carry = refill_jit(
+                self.plan,
+                self.carry,
+                self._put(np.zeros(size, bool)),
+                self._put(np.zeros((self.plan.n, size), self.dtype)),
+                self._put(np.zeros(size, np.int32)),
+                self._put(self.member >= 0),
+            )
+        self.size = size
+        self.group = np.zeros(size, np.int32)
+        busy = self.member >= 0
+        self.group[busy] = self.member[busy] % self.members.groups
+
+    def fill(self, free: np.ndarray) -> None:
+        """Put the next members of the queue into the slots `free` (bool per slot)."""
+        new = self.admit(int(free.sum()))
+        slots = np.flatnonzero(free)[: len(new)]
+        mask = np.zeros(self.size, bool)
+        mask[slots] = True
+        self.member[free] = -1
+        self.member[slots] = new
+        self.start[slots] = self.segments
+        y0 = np.zeros((self.plan.n, self.size), self.dtype)
+        groups = self.members.groups
+        y0[:, slots] = self.members.states[new // groups].T
+        self.group[slots] = new % groups
+        self.carry = refill_jit(
+            self.plan,
+            self.carry,
+            self._put(mask),
+            self._put(y0),
+            self._put(self.group.astype(np.int32)),
+            self._put(self.member >= 0),
+        )
+
+    def admit(self, free: int) -> np.ndarray:
+        """The next `free` members (or fewer, at the end), round-robin over the groups.
+
+        A group holds at most `cap` slots (twice its share of the batch) while others
+        have members waiting: a parameter value whose first members search for a
+        chaotic attractor (hundreds of periods) would otherwise fill the batch with its
+        own members, all searching, before the first has located it."""
+        groups, states = self.members.groups, self.members.states.shape[0]
+        # Members sent back by the pilot first: their attractors are known by now.
+        again, self.returned = self.returned[:free], self.returned[free:]
+        free -= len(again)
+        waiting = states - self.taken
+        if free <= 0 or not waiting.any():
+            return np.sort(again)
+        busy = self.member[self.member >= 0]
+        in_flight = np.bincount(busy % groups, minlength=groups)
+        cap = max(2 * -(-self.size // groups), LANES)  # slots one group may hold
+        allowed = np.minimum(waiting, np.maximum(cap - in_flight, 0))
+        take = self._round_robin(allowed, free)
+        if take.sum() < free:
+            take += self._round_robin(waiting - take, free - int(take.sum()))
+        rows, cols = [], []
+        for g in np.flatnonzero(take):
+            rows.append(np.arange(self.taken[g], self.taken[g] + take[g]))
+            cols.append(np.full(take[g], g))
+        self.taken += take
+        self.turn = (self.turn + 1) % groups
+        order = np.concatenate(rows) * groups + np.concatenate(cols)
+        return np.sort(np.concatenate([again, order]))
+
+    def _round_robin(self, allowed: np.ndarray, count: int) -> np.ndarray:
+        """How many of `count` members each group gives, one per group in turn from
+        `self.turn`, none beyond `allowed`."""
+        take = np.zeros_like(allowed)
+        if count <= 0 or allowed.sum() == 0:
+            return take
+        if allowed.sum() <= count:
+            return allowed.copy()
+        # Full rounds first (every group still allowed gives one), then the last,
+        # partial round from `self.turn` on.
+        remaining = count
+        while remaining:
+            live = np.flatnonzero(allowed - take > 0)
+            if remaining >= len(live):
+                level = min(remaining // len(live), int((allowed - take)[live].min()))
+                take[live] += level
+                remaining -= level * len(live)
+                continue
+            start = np.searchsorted(live, self.turn)
+            live = np.roll(live, -start)[:remaining]
+            take[live] += 1
+            remaining = 0
+        return take
+
+    def write_tables(self) -> None:
+        arrays = self.registry.tables(self.dtype)
+        self.tables = self._put(Tables(**arrays))
+
+    def round(self) -> None:
+        """One segment of every slot, then the host's reading of it."""
+        if self.tables is None or self.registry.changed:
+            self.write_tables()
+        model = self._put(self.members.model(self.group))
+        # Periods longer than `min_repeat` are looked for every _LONG_EVERY segments.
+        numbers = dict(self.numbers, long=np.bool_(self.segments % _LONG_EVERY == 0))
+        numbers = jax.device_put(numbers, self.replicated)
+        self.carry, report = segment_jit(self.plan, model, self.carry, self.tables, numbers)
+        self.segments += 1
+        self.slot_periods += self.size * self.plan.segment
+        code = np.asarray(report["code"])
+        done = (code != RUNNING) & (self.member >= 0)
+        if not done.any():
+            return
+        slots = np.flatnonzero(done)
+        members = self.member[slots]
+        self.code[members] = code[slots]
+        self.age[members] = (self.segments - self.start[slots]) * self.plan.segment
+        codes = code[slots]
+        entry = np.asarray(report["entry"])[slots]
+        if (codes == NEW_PERIODIC).any():
+            report = {name: np.asarray(report[name]) for name in ("period", "winding", "point")}
+        periodic_ids, aperiodic_ids = self.registry.entry_ids()
+        groups = self.group[slots]
+        history = {}
+
+        def read(name):
+            if name not in history:
+                history[name] = np.asarray(getattr(self.carry, name))
+            return history[name]
+
+        home = codes == HOME_PERIODIC
+        if home.any():
+            table = _entry_table(periodic_ids, self.registry.periodic_entries)
+            self.attractor[members[home]] = table[groups[home], entry[home]]
+        home = codes == HOME_APERIODIC
+        if home.any():
+            table = _entry_table(aperiodic_ids, self.registry.aperiodic_entries)
+            found = table[groups[home], entry[home]]
+            self.attractor[members[home]] = [self.registry.root(int(i)) for i in found]
+        for k in np.flatnonzero((codes == NEW_PERIODIC) | (codes == NEW_APERIODIC)):
+            slot, member, g = slots[k], members[k], int(groups[k])
+            if codes[k] == NEW_PERIODIC:
+                self.attractor[member] = self._periodic(report, slot, g, read)
+            else:
+                self.attractor[member] = self._aperiodic(slot, g, read)
+        self.progress.finished(len(slots))
+        self.finished += len(slots)
+        self.fill(done)
+
+    def _periodic(self, report, slot, group, read) -> int:
+        period = int(report["period"][slot])
+        rows = self.plan.history
+
+        def cycle():
+            return read("history")[rows - period :, :, slot]
+
+        return self.registry.add_periodic(
+            group, period, int(report["winding"][slot]), report["point"][:, slot], cycle
+        )
+
+    def _aperiodic(self, slot, group, read) -> int:
+        cells = cells_of_bits(read("located")[:, slot])
+        points = read("history")[:, :, slot]
+        rotation = float(np.mean(read("turns")[:, slot]))
+        return self.registry.add_aperiodic(group, cells, points[::-1], rotation)
+
+    def pilot_box(self) -> None:
+        """The default cell box: the range of the first segment's samples of the first
+        batch, widened by 10% on each side (angles: the whole circle). The first
+        segment runs with a provisional box; its cells are then forgotten (no member
+        can have located anything in one segment, `recurrences` > `segment`)."""
+        n = self.plan.n
+        self.numbers["lower"] = np.full(n, -1.0, self.dtype)
+        self.numbers["upper"] = np.full(n, 1.0, self.dtype)
+        self.round()
+        busy = self.member >= 0
+        samples = np.asarray(self.carry.history)[-self.plan.segment :][:, :, busy]
+        lower, upper = self.numbers["lower"].copy(), self.numbers["upper"].copy()
+        for c in range(n):
+            values = samples[:, c].reshape(-1)
+            values = values[np.isfinite(values) & (np.abs(values) <= self.horizon)]
+            if c in self.plan.angles or values.size == 0:
+                lower[c], upper[c] = -np.pi, np.pi
+                continue
+            lo, hi = float(values.min()), float(values.max())
+            pad = 0.1 * (hi - lo) if hi > lo else max(1e-3, 1e-3 * abs(lo))
+            lower[c], upper[c] = lo - pad, hi + pad
+        for c, (lo, hi) in self.box_given.items():
+            lower[c], upper[c] = lo, hi
+        self.numbers["lower"], self.numbers["upper"] = lower, upper
+        self.registry.cells = dataclasses.replace(
+            self.registry.cells, lower=tuple(lower), upper=tuple(upper)
+        )
+        self.carry = forget_cells_jit(self.plan, self.carry)
+
+    def waiting(self) -> bool:
+        return bool(self.taken.sum() < self.members.count or len(self.returned))
+
+    def pilot(self) -> None:
+        """Keep 1/16 of the busy members (the first), send the others back to the queue
+        to start again later (module docstring)."""
+        busy = np.flatnonzero(self.member >= 0)
+        size = _round_up(self.size // _PILOT, self.quantum)
+        keep, back = busy[:size], busy[size:]
+        self.returned = np.sort(np.concatenate([self.member[back], self.returned]))
+        self.resize(size, keep)
+        self.pilot_from = self.finished
+
+    def busy(self) -> int:
+        return int(np.sum(self.member >= 0))
+
+    def run(self) -> QueueResult:
+        full = self.size
+        large = full >= _PILOT_FROM * self.quantum // LANES
+        piloting = piloted = False
+        if large and self.members.count >= 4 * (full // _PILOT):
+            # Start with the pilot: its members find the attractors, the full batch's
+            # then go home (module docstring).
+            self.resize(_round_up(full // _PILOT, self.quantum), None)
+            self.pilot_from = 0
+            piloting = piloted = True
+        self.fill(np.ones(self.size, bool))
+        if self.numbers["lower"] is None:
+            self.pilot_box()
+        drained = 0  # rounds since the queue emptied
+        history = []  # members finished after each round
+        while self.busy():
+            self.round()
+            history.append(self.finished)
+            if (
+                large
+                and not piloted
+                and len(history) > _PILOT_ROUNDS
+                and history[-1] - history[-1 - _STALL_ROUNDS] < self.size // 100
+                and self.busy() > self.size // 2
+            ):
+                self.pilot()
+                piloting = piloted = True
+            elif piloting and self.finished - self.pilot_from >= self.size:
+                self.resize(full, np.flatnonzero(self.member >= 0))
+                self.fill(self.member < 0)
+                piloting = False
+            busy = self.busy()
+            drained = 0 if self.waiting() else drained + 1
+            # A short tail (members admitted last, settling within a few segments) ends
+            # before it is worth a compile; a slow one is moved to a smaller batch.
+            large = self.size >= _COMPACT_FROM * self.quantum // LANES
+            if large and drained >= _TAIL_ROUNDS and 0 < busy <= self.size // _COMPACT:
+                size = _round_up(busy, self.quantum)
+                if size < self.size:
+                    self.resize(size, np.flatnonzero(self.member >= 0))
+        # Members never finished (none: every slot ends by max_periods) stay running.
+        return QueueResult(
+            code=self.code,
+            attractor=self.attractor,
+            age=self.age,
+            segments=self.segments,
+            slot_periods=self.slot_periods,
+        )
+
+
+def run_queue(
+    members: Members,
+    plan: QueuePlan,
+    numbers: dict,
+    registry: Registry,
+    *,
+    batch: int | None = None,
+    progress=None,
+) -> QueueResult:
+    """Every member through the queue (module docstring).
+
+    `numbers`: the traced settings of a segment (`tol`, `home_tol`, `horizon`,
+    `max_periods`, `lower`, `upper`, numpy scalars and arrays in the working precision).
+    `batch`: slots (default `default_batch`: 4096 per CPU device, 65536 per GPU), rounded
+    up to a multiple of 8 x the local device count. `progress`: an object with
+    `finished(n)` (members done), or None.
+    """
+    devices = jax.local_devices()
+    quantum = LANES * len(devices)
+    platform = devices[0].platform
+    size = default_batch(members.count, len(devices), platform) if batch is None else batch
+    size = _round_up(min(size, _round_up(members.count, quantum)), quantum)
+    if progress is None:
+        progress = _Silent()
+    queue = _Queue(members, plan, numbers, registry, size, devices, progress)
+    return queue.run()
+
+
+def _entry_table(ids, entries: int) -> np.ndarray:
+    """(groups, entries) attractor ids of the table entries, -1 where unused."""
+    table = np.full((len(ids), entries), -1, np.int64)
+    for g, row in enumerate(ids):
+        table[g, : len(row)] = row
+    return table
+
+
+class _Silent:
+    def finished(self, n):
+        pass
