@@ -52,12 +52,18 @@ def _horner(z, coefficients):
 
 
 def _reduce(x):
-    """Cody-Waite reduction: x = k pi/2 + r with |r| <= pi/4; returns (r, k mod 4)."""
+    """Cody-Waite reduction: x = k pi/2 + r with |r| <= pi/4; returns (r, k mod 4).
+
+    k mod 4 stays a float64 (0, 1, 2 or 3, exactly: k is an integer below 2**27 in
+    magnitude, k / 4 and its floor are exact). The int64 conversion it replaces has no
+    vector instruction below AVX-512 (an AVX2 CPU converts the four lanes one by one, a
+    fifth of a stage's loop); the quadrants, hence every value, are the same.
+    """
     k = jnp.round(x * _TWO_OVER_PI)
     r = x
     for part in _PIO2_PARTS:
         r = r - k * part
-    return r, k.astype(jnp.int64) & 3
+    return r, k - 4.0 * jnp.floor(k * 0.25)
 
 
 def _kernels(r):
@@ -68,8 +74,17 @@ def _kernels(r):
 
 
 def _select(quadrant, first, second):
-    """first(r) rotated by quadrant * pi/2, where second is first shifted by pi/2."""
-    value = jnp.where((quadrant & 1) == 1, second, first)
+    """first(r) rotated by quadrant * pi/2, where second is first shifted by pi/2.
+
+    `quadrant` is k mod 4 as an integer (float32) or as a float64 (`_reduce`); a NaN
+    quadrant (x infinite or NaN) selects `first`, as the integer 0 of a NaN's conversion
+    did, and the caller's range check makes the result NaN either way.
+    """
+    if jnp.issubdtype(quadrant.dtype, jnp.floating):
+        odd = (quadrant == 1.0) | (quadrant == 3.0)
+    else:
+        odd = (quadrant & 1) == 1
+    value = jnp.where(odd, second, first)
     return jnp.where(quadrant >= 2, -value, value)
 
 
