@@ -40,6 +40,7 @@ from jaxtyping import Array, Bool, Float, Int
 
 from .._numerics.gram_schmidt import gram_schmidt, initial_tangents
 from .._numerics.runge_kutta import VectorFieldTerm
+from .blocks import FLAT, AutoSchedule, BlockSchedule, advance_in_blocks
 from .stepping import PhaseTime, advance_one_period
 from .tangent import Tangent
 
@@ -124,6 +125,10 @@ class PassPlan:
     k: int = 0
     renormalize_every: int = 1
     history: bool = False
+    # How the two loops walk the batch (`blocks.py`): by default the schedule that
+    # `schedule_for` picks for the batch, the backend and every local device, as the
+    # sweep engine shards a chunk; the arithmetic of each member is the same either way.
+    schedule: BlockSchedule | AutoSchedule = AutoSchedule()
 
     @property
     def window_loop(self) -> int:
@@ -152,9 +157,36 @@ class PassPlan:
                 buffers["history"] = jnp.zeros((self.periods, self.k, *shape), dtype)
         return PassCarry(y=y, tangents=tangents, log_stretch=log_stretch, buffers=buffers)
 
+    def block_schedule(self, carry: PassCarry) -> BlockSchedule:
+        """The schedule of the loops for this carry's batch (`schedule`, resolved)."""
+        if not isinstance(self.schedule, AutoSchedule):
+            return self.schedule
+        if carry.y.ndim != 2:  # a batch of several axes stays whole
+            return FLAT
+        n, members = carry.y.shape
+        return self.schedule.resolve(members, n * (1 + self.k))
+
     def advance_transient(self, model, carry: PassCarry, start, stop) -> PassCarry:
         """Transient periods `start` to `stop` (0 <= start <= stop <= transient) of the
         state alone. The bounds may be traced: one compiled segment serves them all."""
+        return advance_in_blocks(
+            self._advance_transient, self.block_schedule(carry), model, carry, start, stop
+        )
+
+    def advance_window(self, model, carry: PassCarry, start, stop) -> PassCarry:
+        """Window periods `start` to `stop` (0 <= start <= stop <= window_loop), recording
+        samples, turns, stretches and history. The bounds may be traced."""
+        schedule = self.block_schedule(carry)
+        if self.k:
+            # The loop over periods outside and the blocks inside it, so that Gram-Schmidt
+            # runs over the whole batch, as before: XLA emits its sums over the state's
+            # components with other roundings for other batch sizes (1024 members round
+            # otherwise than 4096), so a block of its own would change the exponents'
+            # last bits. The 8 or 32 steps of a period are what the blocks keep in cache.
+            return self._advance_window(model, carry, start, stop, schedule)
+        return advance_in_blocks(self._advance_window, schedule, model, carry, start, stop)
+
+    def _advance_transient(self, model, carry: PassCarry, start, stop) -> PassCarry:
         state_term, _ = _period_terms(model, carry.y, 0)
 
         def advance_state(j, y):
@@ -166,14 +198,17 @@ class PassPlan:
             y=y, tangents=carry.tangents, log_stretch=carry.log_stretch, buffers=carry.buffers
         )
 
-    def advance_window(self, model, carry: PassCarry, start, stop) -> PassCarry:
-        """Window periods `start` to `stop` (0 <= start <= stop <= window_loop), recording
-        samples, turns, stretches and history. The bounds may be traced."""
+    def _advance_window(self, model, carry: PassCarry, start, stop, schedule=FLAT) -> PassCarry:
+        # `schedule`: the blocks of each period's steps with tangents (`advance_window`).
         k, ring, angles = self.k, self.ring, self.angles
         renormalize_every, history = self.renormalize_every, self.history
         solver, steps_per_period = self.solver, self.steps_per_period
         first_sample = self.periods - self.samples
-        state_term, tangent_term = _period_terms(model, carry.y, k)
+        state_term, _ = _period_terms(model, carry.y, 0)
+
+        def advance_with_tangents(model, state, j):
+            _, tangent_term = _period_terms(model, state[0], k)
+            return advance_one_period(tangent_term, solver, steps_per_period, state, j)
 
         def one_period(j, carry):
             y, tangents, log_stretch, buffers = carry
@@ -183,8 +218,8 @@ class PassPlan:
             buffers = dict(buffers)
             buffers["samples"] = jax.lax.dynamic_update_index_in_dim(buffers["samples"], y, slot, 0)
             if k:
-                y, tangents = advance_one_period(
-                    tangent_term, solver, steps_per_period, (y, tangents), self.transient + j
+                y, tangents = advance_in_blocks(
+                    advance_with_tangents, schedule, model, (y, tangents), self.transient + j
                 )
                 done = j + 1
                 orthonormal, stretch = gram_schmidt(tangents)
@@ -245,12 +280,15 @@ def integrate_pass(
     history: bool = False,
     solver,
     steps_per_period: int,
+    schedule: BlockSchedule | AutoSchedule = AutoSchedule(devices=1),
 ) -> PassRecord:
     """The jit-able pass (see the module docstring); all counts and flags are static.
 
     `model` is a driven vector field with a `drive_period` (per member); `y0` the state at
     t = 0, already in the working precision; `samples <= periods`; `renormalize_every`
     divides `periods`. The four steps of `PassPlan` in one program, each loop whole.
+    `schedule` (`blocks.py`) is how the loops walk the batch: by default the one
+    `schedule_for` picks for a batch on one device; it changes no result.
     """
     plan = PassPlan(
         angles=tuple(angles),
@@ -262,6 +300,7 @@ def integrate_pass(
         k=k,
         renormalize_every=renormalize_every,
         history=history,
+        schedule=schedule,
     )
     carry = plan.start(model, y0)
     carry = plan.advance_transient(model, carry, 0, transient)
