@@ -1,42 +1,50 @@
-"""Where the time goes: floating-point operations per Dopri8 step, and the rate achieved.
+"""Where the time goes: flops per Dopri8 step, the rate achieved, and what limits it.
 
-Question (issue 12, part 4): how close does the stroboscopic sweep come to this CPU's
-peak, and how much of that is the implementation rather than the method?
+Question (issue 12, part 4; Speed III, item 4): how close does the stroboscopic sweep
+come to this CPU's peak, on one and on two host devices, beside the same method as a
+hand-written parallel numba loop, and what limits each configuration: compute, memory
+or overhead?
 
 1. Count the operations of one step per trajectory from the Dopri8 tableau and the
    pendulum's field: stages evaluated (those whose weights in the solution are not all
    zero), times the field's cost, plus the combinations y + sum a_ij k_j (one multiply
    and one add per non-zero a_ij and b_j, per component) and k = h f. The field's cost
    (and `fast_sin`'s) is counted from its jaxpr: every elementwise primitive whose
-   result has the batch's size, so the count is what JAX hands XLA, before XLA's own
-   simplifications. The whole step's jaxpr is counted the same way, as a check.
-2. Measure the sweep: `jaxpend.stroboscope` (one device, as a script calls it) and
-   `jaxpend.bifurcation` (the sweep engine, over every local device; two here), N
-   amplitudes over `--periods` periods, medians of repeats; achieved rate = steps x
-   flops per step / time.
-3. The same method as a parallel numba loop, structure of arrays
-   (`_numba_dopri8.py`): same tableau, same time in drive periods, with jaxpend's fast
-   sine written out for numba and with libm's `math.sin`.
+   result has the batch's size. The whole step's jaxpr is counted the same way, as a
+   check; and the bytes a step moves through the stage arrays, from the tableau.
+2. Measure, side by side in one run, N amplitudes from 10^3 to 10^6: `jaxpend.bifurcation`
+   (the sweep engine, default chunks) with 1 and 2 host devices, with XLA's loops
+   dispatched stage by stage (its default, what a Python user gets) and compiled as
+   single kernels (`HOISTED_LOOPS_FLAG`, what the CLI sets with its host devices), in
+   float64 and float32; and the same method as a parallel numba loop
+   (`_numba_dopri8.py`, both cores) with jaxpend's fast sine and with libm's. Every
+   configuration is a process of its own that stays up (compiled once) and the runs
+   take turns (A, B, C, ..., A, B, C, ...), so that the machine's load falls on all of
+   them alike; each row is the median of `--repeats`, with the load average beside it.
+3. The evidence for what limits each row: the pass alone on 2 devices against its
+   block size (flat, 32 .. 4096 members), with and without hoisted loops; the compiled
+   chunk program's structure (stage kernels per step, kernels XLA splits over threads,
+   hoisted loops); and the time per CPU-second next to the wall time.
 4. The peak: cores x vector lanes (from the avx512f / avx2 flags) x FMA units x 2 flops
    x clock, read from /proc/cpuinfo; FMA units per core are an assumption
-   (`--fma-units`, default 2, the Xeon Scalable AVX-512 cores), stated in the table.
+   (`--fma-units`, default 2), stated in the table.
 
-Run: `.venv/bin/python benchmarks/flops.py` (about 2 min here; `--quick` for a smoke).
+Run: `.venv/bin/python benchmarks/flops.py` (about 10 min on 2 cores; `--quick` for a
+smoke test; `--recount` rebuilds the tables from results/flops.json).
 """
 
 import argparse
 import json
 import os
+import resource
+import subprocess
 import sys
 import time
 
-# Two host devices, so that the sweep engine uses both cores (set before JAX loads).
-os.environ.setdefault("XLA_FLAGS", "--xla_force_host_platform_device_count=2")
-os.environ.setdefault("JAX_PLATFORMS", "cpu")
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
 import _common as C  # noqa: E402
 
 # Primitives that are one floating-point operation per element.
@@ -46,6 +54,43 @@ OTHER_PRIMITIVES = {
     "round", "select_n", "convert_element_type", "and", "eq", "ne", "ge", "gt", "le",
     "lt", "abs", "rem", "floor", "sign", "not", "or", "sin", "cos", "integer_pow",
 }  # fmt: skip
+DEVICES_FLAG = "--xla_force_host_platform_device_count=2"
+STEPS = 32
+# Work per timed run: at least `MIN_PERIODS` periods and about `STEPS_PER_RUN` member
+# steps (so that small batches are timed over long enough), at most `MAX_PERIODS`.
+MIN_PERIODS, MAX_PERIODS, STEPS_PER_RUN = 5, 2000, 4e7
+SIZES = (1000, 10_000, 20_000, 100_000, 1_000_000)
+QUICK_SIZES = (4000,)
+SCAN_BLOCKS = ("flat", 32, 64, 128, 256, 512, 1024, 4096)
+
+
+def _hoisted_flag():
+    from jaxpend._integration.blocks import HOISTED_LOOPS_FLAG
+
+    return HOISTED_LOOPS_FLAG
+
+
+def configurations(quick=False):
+    """(name, worker kind, XLA_FLAGS, precisions) of every configuration measured."""
+    hoisted = _hoisted_flag()
+    rows = [
+        ("jaxpend, 2 devices, hoisted loops (the CLI)", "jaxpend", f"{DEVICES_FLAG} {hoisted}",
+         ("float64", "float32")),
+        ("jaxpend, 1 device, hoisted loops", "jaxpend", hoisted, ("float64", "float32")),
+        ("jaxpend, 2 devices, XLA default", "jaxpend", DEVICES_FLAG, ("float64",)),
+        ("jaxpend, 1 device, XLA default (a script)", "jaxpend", "", ("float64",)),
+        ("numba Dopri8, fast sine, 2 threads", "numba-fast", "", ("float64",)),
+        ("numba Dopri8, libm sine, 2 threads", "numba-libm", "", ("float64",)),
+    ]  # fmt: skip
+    return rows[:1] + rows[4:5] if quick else rows
+
+
+def periods_for(n):
+    return int(min(MAX_PERIODS, max(MIN_PERIODS, round(STEPS_PER_RUN / (n * STEPS)))))
+
+
+# ---------------------------------------------------------------------------------------
+# 1. Counts.
 
 
 def _count(jaxpr, size, counts):
@@ -72,9 +117,6 @@ def _subjaxprs(eqn):
                 yield v
 
 
-ROW_KEYS = ("what", "precision", "n", "s", "Msteps_s", "gflops", "pct_peak")
-
-
 def _flops(counts):
     return sum(v for k, v in counts.items() if k in FLOP_PRIMITIVES)
 
@@ -87,17 +129,16 @@ def count_step(dtype, every_parameter=False):
     """Counts per trajectory: the tableau's arithmetic, the field's, fast_sin's, the step's.
 
     The measured sweep varies A only, so g / L, omega and the drive period are scalars
-    and the drive term sin(omega t) is one scalar per stage, not per member (it is not
-    counted). `every_parameter=True` counts a batch in which every parameter differs
-    per member (an (A, omega) map: the drive sine is then per member too).
+    and the drive term sin(omega t) is one scalar per stage (not counted).
+    `every_parameter=True` counts a batch in which every parameter differs per member
+    (an (A, omega) map: the drive sine is then per member too).
     """
-    import diffrax
     import jax
     import jax.numpy as jnp
 
     import jaxpend
     from jaxpend._integration.stepping import DEFAULT_SOLVER, PhaseTime, tableau_of
-    from jaxpend._numerics.runge_kutta import explicit_rk_step
+    from jaxpend._numerics.runge_kutta import VectorFieldTerm, explicit_rk_step
     from jaxpend._numerics.sin import sin
 
     n = 4096
@@ -106,7 +147,7 @@ def count_step(dtype, every_parameter=False):
         lambda p: jnp.broadcast_to(jnp.asarray(p, dtype), (n,) if every_parameter else p.shape),
         model,
     )
-    term = diffrax.ODETerm(PhaseTime(model, model.drive_period))
+    term = VectorFieldTerm(PhaseTime(model, model.drive_period))
     y = jnp.zeros((2, n), dtype)
     tableau = tableau_of(DEFAULT_SOLVER)
     a_lower, b_sol, _ = tableau
@@ -120,13 +161,20 @@ def count_step(dtype, every_parameter=False):
     zero = jnp.zeros((), dtype)
     sin_counts = _count(jax.make_jaxpr(sin)(y[0]).jaxpr, n, {})
     field_counts = _count(jax.make_jaxpr(lambda y: term.vf(zero, y, None))(y).jaxpr, n, {})
-    h = 1.0 / 32
+    h = 1.0 / STEPS
     step_counts = _count(
         jax.make_jaxpr(lambda y: explicit_rk_step(term.vf, tableau, zero, h, y, None))(y).jaxpr,
         n,
         {},
     )
     per_step = stages * _flops(field_counts) + combination + scale
+    # Bytes through the stage arrays per member and step: stage i reads y and the
+    # stages its row uses and writes its own; the solution reads y and the b-weighted
+    # stages and writes y (2 components each).
+    itemsize = jnp.dtype(dtype).itemsize
+    stage_reads = 1 + sum(1 + sum(1 for w in row if w != 0.0) for row in a_lower[:last])
+    arrays = stage_reads + stages + (1 + nonzero_b) + 1
+    stage_bytes = arrays * components * itemsize
     return {
         "dtype": str(jnp.dtype(dtype)),
         "stages": stages,
@@ -142,6 +190,7 @@ def count_step(dtype, every_parameter=False):
         "per_step_other_ops_from_tableau": stages * _others(field_counts),
         "per_step_from_jaxpr": _flops(step_counts),
         "per_step_other_ops_from_jaxpr": _others(step_counts),
+        "stage_bytes_per_step": stage_bytes,
         "step_counts": step_counts,
     }
 
@@ -170,105 +219,316 @@ def cpu_peak(fma_units):
     return out
 
 
-def _median(fn, repeats):
-    fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
+# ---------------------------------------------------------------------------------------
+# 2. Workers: one process per configuration, answering timing requests on stdin.
 
 
-def measure(n, periods, repeats):
-    import _numba_dopri8
+def _cpu_seconds():
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _jaxpend_runner(request):
+    import jaxpend
+
+    n, periods, precision = request["n"], request["periods"], request["precision"]
+    A = np.linspace(1.0, 1.5, n)
+    if request.get("what") == "pass":
+        return _pass_runner(A, periods, precision, request.get("block"))
+
+    def run():
+        # samples = 2 is the engine's minimum; the period detection on 2 samples is
+        # negligible next to the integration.
+        return jaxpend.bifurcation(
+            A=A, transient=periods - 2, samples=2, precision=precision, quiet=True
+        ).period
+
+    return run
+
+
+def _pass_runner(A, periods, precision, block):
+    """The pass alone (the engine's chunk program without its outputs), sharded over the
+    devices as the engine shards a chunk, with the schedule forced."""
     import jax
     import jax.numpy as jnp
 
     import jaxpend
+    from jaxpend._integration.blocks import FLAT, BlockSchedule
+    from jaxpend._integration.one_pass import integrate_pass
+    from jaxpend._integration.stepping import DEFAULT_SOLVER
 
-    A = np.linspace(1.0, 1.5, n)
-    model = jaxpend.DampedDrivenPendulum(A=jnp.asarray(A))
-    rows = {}
-    for precision in ("float64", "float32"):
+    devices = jax.devices()
+    mesh = jax.sharding.Mesh(np.asarray(devices), ("batch",))
+    shard = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(None, "batch"))
+    n = len(A)
+    schedule = FLAT if block == "flat" else BlockSchedule(int(block), groups=len(devices))
+    dtype = jnp.dtype(precision)
+    a = jax.device_put(A.astype(dtype), jax.sharding.NamedSharding(mesh, shard.spec[1:]))
+    y0 = jax.device_put(np.stack([np.full(n, 0.5), np.zeros(n)]).astype(dtype), shard)
+    fixed = {
+        k: np.asarray(v, dtype) for k, v in dict(g=10.0, L=10.0, beta=0.5, omega=2 / 3).items()
+    }
 
-        def strobe(p=precision):
-            return jax.block_until_ready(
-                jaxpend.stroboscope(model, transient=periods - 1, samples=1, precision=p).ys
-            )
-
-        def sweep(p=precision):
-            # samples = 2 is the engine's minimum; the period detection on 2 samples is
-            # negligible next to the integration.
-            return jaxpend.bifurcation(
-                A=A, transient=periods - 2, samples=2, precision=p, quiet=True
-            ).period
-
-        rows[("jaxpend stroboscope, 1 device", precision)] = _median(strobe, repeats)
-        rows[(f"jaxpend bifurcation, {len(jax.devices())} devices", precision)] = _median(
-            sweep, repeats
+    @jax.jit
+    def program(a, y0):
+        model = jaxpend.DampedDrivenPendulum(
+            A=a, **{k: np.asarray(v, dtype) for k, v in fixed.items()}
         )
-    for sine in ("fast", "libm"):
-        rows[(f"numba Dopri8 SoA, {sine} sine", "float64")] = _median(
-            lambda s=sine: _numba_dopri8.periods_final_state(A, periods=periods, sine=s),
-            repeats,
-        )
-    # Same method: after 2 periods (before chaos amplifies rounding differences) the
-    # numba loop and jaxpend agree to rounding. jaxpend's sample is at the start of the
-    # last period, so its `transient` 2 is numba's `periods` 2.
-    ours = np.asarray(jaxpend.stroboscope(model, transient=2, samples=1).ys)[:, 0, :]
-    theirs = _numba_dopri8.periods_final_state(A, periods=2, sine="fast")
-    difference = ours - theirs
-    difference[:, 0] = np.angle(np.exp(1j * difference[:, 0]))  # theta modulo 2 pi
-    agreement = float(np.max(np.abs(difference)))
-    return rows, agreement
+        record = integrate_pass(
+            model, y0, angles=(0,), transient=periods - 1, periods=1, samples=1,
+            solver=DEFAULT_SOLVER, steps_per_period=STEPS, schedule=schedule,
+        )  # fmt: skip
+        return record.samples
+
+    return lambda: jax.block_until_ready(program(a, y0))
 
 
-def main(quick=False, fma_units=2, write=True, recount=False):
-    import jax
+def _numba_runner(request, sine):
+    import _numba_dopri8
 
-    f64, f32 = jax.numpy.float64, jax.numpy.float32
-    counts = {p: count_step(p) for p in (f64, f32)}
-    c64, c32 = counts[f64], counts[f32]
-    c64_all = count_step(f64, every_parameter=True)
-    peak = cpu_peak(fma_units)
-    if recount:
-        # The counts are deterministic: rebuild the tables from the recorded timings.
-        with open(os.path.join(C.RESULTS, "flops.json")) as f:
-            old = json.load(f)
-        info, ns, periods, repeats = old["machine"], old["ns"], old["periods"], old["repeats"]
-        timings = [(r["what"], r["precision"], r["n"], r["s"]) for r in old["rows"]]
-        agreement, load_end = old["agreement"], old["load_end"]
+    A = np.linspace(1.0, 1.5, request["n"])
+    return lambda: _numba_dopri8.periods_final_state(A, periods=request["periods"], sine=sine)
+
+
+def worker(kind):
+    """Answer one JSON request per stdin line with one JSON line: the first request of a
+    kind compiles (and runs once); every request then times one run."""
+    if kind == "jaxpend":
+        import jax
+
+        import jaxpend  # noqa: F401  (x64 on)
+
+        print(json.dumps({"devices": len(jax.devices())}), flush=True)
     else:
-        info = C.machine_info()
-        ns, periods, repeats = ((4000,), 6, 3) if quick else ((2000, 20000, 100000), 21, 3)
-        timings = []
-        for n in ns:
-            rows, agreement = measure(n, periods, repeats)
-            timings += [(what, p, n, seconds) for (what, p), seconds in rows.items()]
-        load_end = os.getloadavg()[0]
-    table = []
-    for what, precision, n, seconds in timings:
-        steps = n * periods * 32
-        per_step = (c64 if precision == "float64" else c32)["per_step_from_tableau"]
-        rate = steps * per_step / seconds / 1e9
-        table.append(
-            [
-                what,
-                precision,
-                n,
-                seconds,
-                steps / seconds / 1e6,
-                rate,
-                100 * rate / peak[f"peak_{precision}_gflops"],
-            ]
+        print(json.dumps({"devices": 0}), flush=True)
+    runners = {}
+    for line in sys.stdin:
+        request = json.loads(line)
+        key = json.dumps(request, sort_keys=True)
+        if key not in runners:
+            if kind == "jaxpend":
+                runners[key] = _jaxpend_runner(request)
+            else:
+                runners[key] = _numba_runner(request, kind.split("-")[1])
+            runners[key]()  # compile and warm up
+        load = os.getloadavg()[0]
+        cpu, start = _cpu_seconds(), time.perf_counter()
+        runners[key]()
+        wall = time.perf_counter() - start
+        print(json.dumps({"s": wall, "cpu_s": _cpu_seconds() - cpu, "load": load}), flush=True)
+
+
+class Worker:
+    def __init__(self, kind, xla_flags):
+        env = dict(os.environ, JAX_PLATFORMS="cpu", XLA_FLAGS=xla_flags)
+        # The same jaxpend as this process (an installed checkout, or PYTHONPATH).
+        env["PYTHONPATH"] = os.pathsep.join([HERE, env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+        self.process = subprocess.Popen(
+            [sys.executable, os.path.abspath(__file__), "--worker", kind],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            env=env,
         )
+        self.devices = self._read()["devices"]
+
+    def _read(self):
+        line = self.process.stdout.readline()
+        if not line:
+            raise RuntimeError("a benchmark worker died (its stderr is above)")
+        return json.loads(line)
+
+    def time(self, **request):
+        self.process.stdin.write(json.dumps(request) + "\n")
+        self.process.stdin.flush()
+        return self._read()
+
+    def close(self):
+        self.process.stdin.close()
+        self.process.wait(timeout=60)
+
+
+def measure(configs, sizes, repeats, scan_n, scan_repeats):
+    """Timings of every (configuration, precision, N), taken in turns, and the scan."""
+    workers = {name: Worker(kind, flags) for name, kind, flags, _ in configs}
+    timings = []
+    try:
+        for n in sizes:
+            periods = periods_for(n)
+            jobs = [
+                (name, precision)
+                for name, kind, _, precisions in configs
+                for precision in precisions
+            ]
+            for job in jobs:  # the first request compiles, outside the turns
+                workers[job[0]].time(n=n, periods=periods, precision=job[1])
+            samples = {job: [] for job in jobs}
+            for _ in range(repeats):
+                for name, precision in jobs:
+                    samples[(name, precision)].append(
+                        workers[name].time(n=n, periods=periods, precision=precision)
+                    )
+            for (name, precision), runs in samples.items():
+                timings.append(_summary(name, precision, n, periods, runs))
+                print(json.dumps(timings[-1]), flush=True)
+        scan = []
+        if scan_n:
+            periods = periods_for(scan_n)
+            for name in (configs[0][0], "jaxpend, 2 devices, XLA default"):
+                if name not in workers:
+                    continue
+                jobs = [dict(what="pass", n=scan_n, periods=periods, precision="float64", block=b)
+                        for b in SCAN_BLOCKS]  # fmt: skip
+                for job in jobs:
+                    workers[name].time(**job)
+                runs = {str(job["block"]): [] for job in jobs}
+                for _ in range(scan_repeats):
+                    for job in jobs:
+                        runs[str(job["block"])].append(workers[name].time(**job))
+                for block, rs in runs.items():
+                    scan.append(_summary(name, "float64", scan_n, periods, rs) | {"block": block})
+                    print(json.dumps(scan[-1]), flush=True)
+    finally:
+        for w in workers.values():
+            w.close()
+    return timings, scan
+
+
+def _summary(name, precision, n, periods, runs):
+    return {
+        "what": name,
+        "precision": precision,
+        "n": n,
+        "periods": periods,
+        "s": float(np.median([r["s"] for r in runs])),
+        "cpu_s": float(np.median([r["cpu_s"] for r in runs])),
+        "load": float(np.median([r["load"] for r in runs])),
+        "load_max": float(np.max([r["load"] for r in runs])),
+        "runs": len(runs),
+    }
+
+
+# ---------------------------------------------------------------------------------------
+# 3. The compiled chunk program's structure.
+
+
+def structure(xla_flags, n=20_000):
+    """Run in a subprocess under `xla_flags`: the chunk program's kernels, from XLA's
+    optimised HLO text."""
+    code = f"""
+import json, numpy as np, jax, jaxpend
+import jaxpend._engine.sweep as engine
+from jaxpend._integration.blocks import AutoSchedule
+texts = []
+apply = engine._apply_jit
+def spy(kernel, model, y0):
+    texts.append(apply.lower(kernel, model, y0).compile().as_text())
+    return apply(kernel, model, y0)
+engine._apply_jit = spy
+jaxpend.bifurcation(A=np.linspace(1, 1.5, {n}), transient=3, samples=2, quiet=True)
+text = texts[0]
+# The innermost while body: the computation with the most stage fusions.
+bodies = {{}}
+name = None
+for line in text.splitlines():
+    if line and not line.startswith(" ") and "{{" in line:
+        name = line.split(" ")[0]
+        bodies[name] = []
+    elif name is not None:
+        bodies[name].append(line)
+stage = max(bodies.values(), key=lambda lines: sum(" fusion(" in l for l in lines))
+schedule = AutoSchedule().resolve({n}, 2)
+print(json.dumps({{
+    "devices": len(jax.devices()),
+    "schedule": [schedule.block, schedule.groups],
+    "kernels_in_step_loop": sum(" fusion(" in l for l in stage),
+    "split_over_threads_in_step_loop": sum("outer_dimension_partitions" in l for l in stage),
+    "split_over_threads_in_program": text.count("outer_dimension_partitions"),
+    "hoisted_loops": text.count("xla_cpu_small_call"),
+}}))
+"""
+    env = dict(os.environ, JAX_PLATFORMS="cpu", XLA_FLAGS=xla_flags)
+    env["PYTHONPATH"] = os.pathsep.join([HERE, env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    if done.returncode:
+        return {"error": done.stderr[-500:]}
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+# ---------------------------------------------------------------------------------------
+# 4. Tables.
+
+
+def _rate_rows(timings, counts, peak):
+    rows = []
+    for t in timings:
+        steps = t["n"] * t["periods"] * STEPS
+        per_step = counts[t["precision"]]["per_step_from_tableau"]
+        gflops = steps * per_step / t["s"] / 1e9
+        rows.append(
+            t
+            | {
+                "Msteps_s": steps / t["s"] / 1e6,
+                "Msteps_cpu_s": steps / t["cpu_s"] / 1e6 if t["cpu_s"] > 0 else float("nan"),
+                "gflops": gflops,
+                "pct_peak": 100 * gflops / peak[f"peak_{t['precision']}_gflops"],
+            }
+        )
+    return rows
+
+
+def _find(rows, what, precision, n):
+    for r in rows:
+        if r["what"] == what and r["precision"] == precision and r["n"] == n:
+            return r
+    return None
+
+
+def _limits(rows, configs):
+    """A one-line reading per configuration, from the measured rates (see the page)."""
+    notes = {}
+    by = {name: [r for r in rows if r["what"] == name and r["precision"] == "float64"]
+          for name, *_ in configs}  # fmt: skip
+    for name, rs in by.items():
+        if not rs:
+            continue
+        rs = sorted(rs, key=lambda r: r["n"])
+        best = max(r["Msteps_cpu_s"] for r in rs)
+        small = rs[0]
+        parts = []
+        if small["Msteps_cpu_s"] < 0.8 * best:
+            parts.append(f"overhead at N = {small['n']} ({small['Msteps_cpu_s']:.3g} of "
+                         f"{best:.3g} M steps per CPU-second)")  # fmt: skip
+        large = rs[-1]
+        if large["Msteps_cpu_s"] < 0.85 * best:
+            parts.append(f"memory or chunking at N = {large['n']} "
+                         f"({large['Msteps_cpu_s']:.3g} per CPU-second)")  # fmt: skip
+        parts.append(f"compute elsewhere ({best:.3g} M steps per CPU-second at best)")
+        notes[name] = "; ".join(parts)
+    return notes
+
+
+def report(meta, timings, scan, structures, counts, peak, configs):
+    c64, c32 = counts["float64"], counts["float32"]
+    rows = _rate_rows(timings, counts, peak)
+    scan_rows = _rate_rows(scan, counts, peak)
+    loads = [r["load_max"] for r in rows + scan_rows]
+    provisional = max(loads, default=0) > 1.5
     md = [
-        "# Where the time goes: flops per Dopri8 step and the rate achieved\n",
-        C.machine_header(info) + "\n",
-        f"Command: `.venv/bin/python benchmarks/flops.py{' --quick' if quick else ''}`; "
-        f"N = {' and '.join(map(str, ns))} amplitudes in [1.0, 1.5], {periods} periods x 32 "
-        f"steps, medians of {repeats}; load average at the end {load_end:.1f}.\n",
+        "# Where the time goes: flops per Dopri8 step, the rate achieved, what limits it\n",
+        C.machine_header(meta["machine"]) + "\n",
+        f"Command: `.venv/bin/python benchmarks/flops.py{' --quick' if meta['quick'] else ''}`; "
+        f"N amplitudes in [1.0, 1.5], 32 Dopri8 steps per period, "
+        f"{meta['repeats']} timed runs per row taken in turns (medians), each configuration "
+        "a process of its own compiled once; periods per run in the tables.\n",
+    ]
+    if provisional:
+        md.append(
+            f"**Provisional figures: the load average reached {max(loads):.1f} during the "
+            "runs (above 1.5 on these cores); the rates per CPU-second are less affected "
+            "than the wall-clock ones, and ratios of rows taken in turns more than either.**\n"
+        )
+    md += [
         "## Count per trajectory and step\n",
         C.markdown_table(
             ["item", "count"],
@@ -297,61 +557,207 @@ def main(quick=False, fma_units=2, write=True, recount=False):
                 ],
                 [
                     "same with every parameter per member (drive sine per member too)",
-                    f"field {c64_all['field_flops']:.0f}, step "
-                    f"{c64_all['per_step_from_tableau']:.0f}",
+                    f"field {counts['float64_every_parameter']['field_flops']:.0f}, step "
+                    f"{counts['float64_every_parameter']['per_step_from_tableau']:.0f}",
                 ],
                 [
                     "check: flops in the step's jaxpr (+ other ops)",
                     f"{c64['per_step_from_jaxpr']:.0f} + "
                     f"{c64['per_step_other_ops_from_jaxpr']:.0f}",
                 ],
+                [
+                    "bytes through the stage arrays per step, float64 (reads + writes)",
+                    f"{c64['stage_bytes_per_step']:.0f}",
+                ],
             ],
         ),  # fmt: skip
         "\n## Peak of this CPU\n",
         f"{peak['model']}, {peak['cores']} cores at {peak['mhz']:.0f} MHz (cpu MHz in "
-        f"/proc/cpuinfo; turbo unknown under the hypervisor), {peak['vector_bits']}-bit "
+        f"/proc/cpuinfo; turbo unknown under a hypervisor), {peak['vector_bits']}-bit "
         f"vectors ({peak['lanes_float64']} float64 / {peak['lanes_float32']} float32 "
-        f"lanes), FMA {peak['fma']}, {fma_units} FMA units per core (assumed): peak "
-        f"{peak['peak_float64_gflops']:.0f} GFLOP/s float64, "
+        f"lanes), FMA {peak['fma']}, {peak['fma_units']} FMA units per core (assumed): "
+        f"peak {peak['peak_float64_gflops']:.0f} GFLOP/s float64, "
         f"{peak['peak_float32_gflops']:.0f} GFLOP/s float32 "
-        "(cores x lanes x FMA units x 2 x clock).\n",
-        "## Achieved\n",
+        f"({peak['peak_float64_gflops'] * 1e3 / c64['per_step_from_tableau']:.0f} M steps/s "
+        "float64).\n",
+        "## Achieved, side by side\n",
         C.markdown_table(
-            ["implementation", "precision", "N", "time, s", "M steps/s", "GFLOP/s", "% of peak"],
-            table,
-        ),
-        f"\nRates use the counts above, {c64['per_step_from_tableau']:.0f} flops per "
-        f"step in float64 and {c32['per_step_from_tableau']:.0f} in float32 (the "
-        "method's, with the fast sine's flops: for libm's sine that is the flops the "
-        "method needs, not what libm executes). The numba loop and jaxpend agree to "
-        f"{agreement:.1e} after 2 periods (same method, rounding apart).",
+            [
+                "implementation",
+                "precision",
+                "N",
+                "periods",
+                "M steps/s",
+                "per CPU-s",
+                "GFLOP/s",
+                "% of peak",
+                "load",
+            ],
+            [
+                [
+                    r["what"],
+                    r["precision"],
+                    r["n"],
+                    r["periods"],
+                    r["Msteps_s"],
+                    r["Msteps_cpu_s"],
+                    r["gflops"],
+                    r["pct_peak"],
+                    r["load"],
+                ]
+                for r in rows
+            ],
+        ),  # fmt: skip
+        "\n`M steps/s`: member steps per wall-clock second; `per CPU-s`: per second of CPU "
+        "time of the whole process (all its threads, spinning included), which the other "
+        "jobs on the machine disturb less; `load`: the load average before the runs "
+        "(median). Rates use "
+        f"{c64['per_step_from_tableau']:.0f} flops per step in float64 and "
+        f"{c32['per_step_from_tableau']:.0f} in float32 (the method's count; libm's sine "
+        "executes other instructions).\n",
     ]
-    markdown = "\n".join(md)
+    md += _ratios(rows, configs)
+    if scan_rows:
+        md += [
+            f"\n## The pass against its block size (N = {scan_rows[0]['n']}, 2 devices)\n",
+            "The pass alone (transient only, sharded over the 2 devices as the engine shards "
+            "a chunk), its schedule forced: `flat` is the whole share of a device at once.\n",
+            C.markdown_table(
+                ["configuration", "block (members)", "M steps/s", "per CPU-s", "load"],
+                [
+                    [r["what"], r["block"], r["Msteps_s"], r["Msteps_cpu_s"], r["load"]]
+                    for r in scan_rows
+                ],
+            ),  # fmt: skip
+        ]
+    if structures:
+        md += [
+            "\n## The compiled chunk program (N = 20000)\n",
+            C.markdown_table(
+                [
+                    "XLA_FLAGS",
+                    "devices",
+                    "schedule (block, groups)",
+                    "stage kernels per step loop",
+                    "of them split over threads",
+                    "split kernels in the program",
+                    "hoisted loops",
+                ],
+                [
+                    [
+                        flags or "(none)",
+                        s.get("devices"),
+                        s.get("schedule"),
+                        s.get("kernels_in_step_loop"),
+                        s.get("split_over_threads_in_step_loop"),
+                        s.get("split_over_threads_in_program"),
+                        s.get("hoisted_loops"),
+                    ]
+                    for flags, s in structures.items()
+                ],
+            ),  # fmt: skip
+        ]
+    notes = _limits(rows, configs)
+    if notes:
+        md += ["\n## What limits each row (automatic reading; the discussion is in "
+               "benchmarks/README.md)\n"]  # fmt: skip
+        md += [f"- {name}: {note}" for name, note in notes.items()]
+    return "\n".join(md), rows, scan_rows
+
+
+def _ratios(rows, configs):
+    cli, one = "jaxpend, 2 devices, hoisted loops (the CLI)", "jaxpend, 1 device, hoisted loops"
+    default2, default1 = (
+        "jaxpend, 2 devices, XLA default",
+        "jaxpend, 1 device, XLA default (a script)",
+    )
+    pairs = [
+        ("2 devices / 1 device, hoisted loops", cli, one),
+        ("2 devices / 1 device, XLA default", default2, default1),
+        ("jaxpend (CLI) / numba fast sine", cli, "numba Dopri8, fast sine, 2 threads"),
+        ("jaxpend (CLI) / jaxpend 2 devices, XLA default", cli, default2),
+        ("jaxpend (CLI) / jaxpend 1 device, XLA default", cli, default1),
+    ]
+    sizes = sorted({r["n"] for r in rows})
+    table = []
+    for label, a, b in pairs:
+        line = [label]
+        for n in sizes:
+            ra, rb = _find(rows, a, "float64", n), _find(rows, b, "float64", n)
+            line.append(ra["Msteps_s"] / rb["Msteps_s"] if ra and rb else "-")
+        table.append(line)
+    for name in (cli, one):
+        line = [f"float32 / float64, {name}"]
+        for n in sizes:
+            r32, r64 = _find(rows, name, "float32", n), _find(rows, name, "float64", n)
+            line.append(r32["Msteps_s"] / r64["Msteps_s"] if r32 and r64 else "-")
+        table.append(line)
+    return [
+        "\n## Ratios (wall-clock rates, same run)\n",
+        C.markdown_table(["ratio"] + [f"N = {n}" for n in sizes], table),
+    ]
+
+
+def main(quick=False, fma_units=2, write=True, recount=False, repeats=None):
+    import jax
+
+    f64, f32 = jax.numpy.float64, jax.numpy.float32
+    counts = {"float64": count_step(f64), "float32": count_step(f32)}
+    counts["float64_every_parameter"] = count_step(f64, every_parameter=True)
+    peak = cpu_peak(fma_units)
+    configs = configurations(quick)
+    if recount:
+        with open(os.path.join(C.RESULTS, "flops.json")) as f:
+            old = json.load(f)
+        meta, structures = old["meta"], old["structures"]
+        timings, scan = old["timings"], old["scan"]
+        configs = [tuple(c) for c in old["configs"]]
+    else:
+        repeats = repeats or (1 if quick else 3)
+        meta = {"machine": C.machine_info(), "quick": quick, "repeats": repeats}
+        hoisted = _hoisted_flag()
+        structures = {}
+        if not quick:
+            for flags in (f"{DEVICES_FLAG} {hoisted}", DEVICES_FLAG):
+                structures[flags] = structure(flags)
+        timings, scan = measure(
+            configs,
+            QUICK_SIZES if quick else SIZES,
+            repeats,
+            scan_n=None if quick else 20_000,
+            scan_repeats=repeats,
+        )
+        meta["load_end"] = os.getloadavg()[0]
+    markdown, rows, scan_rows = report(meta, timings, scan, structures, counts, peak, configs)
     print(markdown)
     if write:
         C.write_result(
             "flops" + ("_quick" if quick else ""),
             markdown,
             {
-                "machine": info,
-                "counts": {"float64": c64, "float32": c32, "float64_every_parameter": c64_all},
+                "meta": meta,
+                "configs": [list(c[:3]) + [list(c[3])] for c in configs],
+                "counts": counts,
                 "peak": peak,
-                "rows": [dict(zip(ROW_KEYS, r)) for r in table],
-                "ns": list(ns),
-                "periods": periods,
-                "repeats": repeats,
-                "load_end": load_end,
-                "agreement": agreement,
+                "timings": timings,
+                "scan": scan,
+                "structures": structures,
+                "rows": rows,
             },
-        )  # fmt: skip
+        )
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--fma-units", type=int, default=2)
+    parser.add_argument("--repeats", type=int, default=None, help="timed runs per row (3)")
     parser.add_argument(
         "--recount", action="store_true", help="rebuild the tables from results/flops.json"
     )
+    parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    main(quick=args.quick, fma_units=args.fma_units, recount=args.recount)
+    if args.worker:
+        worker(args.worker)
+    else:
+        main(quick=args.quick, fma_units=args.fma_units, recount=args.recount, repeats=args.repeats)

@@ -17,7 +17,7 @@ block's stages stay in L1/L2 for all its periods.
   stage; with one host device per core the devices' tasks also fight for the same
   threads. Blocks of 256 then ran at a third of the flat pass's speed. Below the
   threshold nothing is split and each device's program keeps to its own thread: the
-  blocks hold `_THUNK_BLOCK_VALUES` state values per stage (64 pendulum members).
+  blocks hold `_THUNK_BLOCK_MEMBERS` (64) members.
 - With XLA's option `xla_cpu_small_while_loop_byte_threshold` raised
   (`HOISTED_LOOPS_FLAG`, which the CLI sets with its host devices), a loop is compiled
   into one kernel, on one thread, with no dispatch between the stages: 1.25x the speed
@@ -58,13 +58,14 @@ __all__ = [
     "schedule_for",
 ]
 
+# Members per block when XLA dispatches every stage (its default): few enough that its
+# CPU cost model splits no stage over threads (the largest Dopri8 stage of the pendulum
+# is split from 96 members, with two tangent vectors from ~100; 64 is split in neither).
+_THUNK_BLOCK_MEMBERS = 64
 # Values of the state (members x components, tangents included) one stage of a block
-# writes, when XLA dispatches every stage (its default): small enough that its CPU cost
-# model splits no stage over threads (the largest Dopri8 stage of 64 pendulum members is
-# not split, of 96 it is).
-_THUNK_BLOCK_VALUES = 128
-# The same when XLA compiles a whole loop into one kernel (`HOISTED_LOOPS_FLAG`): sized
-# for the cache, 13 stages x 512 values x 8 bytes = 53 kB.
+# writes when XLA compiles a whole loop into one kernel (`HOISTED_LOOPS_FLAG`): sized for
+# the cache, 13 stages x 512 values x 8 bytes = 53 kB (256 pendulum members, 80 with two
+# tangent vectors).
 _HOISTED_BLOCK_VALUES = 512
 # Blocks are a multiple of the float64 lanes of an AVX-512 register.
 _LANES = 8
@@ -158,16 +159,18 @@ def schedule_for(
       kernels (default: `loops_hoisted()`).
 
     **Returns:** on a CPU with at most one core per device, blocks per device of
-    `_HOISTED_BLOCK_VALUES / components` members with hoisted loops and of
-    `_THUNK_BLOCK_VALUES / components` without (multiples of 8); the flat pass otherwise
-    (a GPU, one device on several cores, or at most one block per device).
+    `_HOISTED_BLOCK_VALUES / components` members (a multiple of 8) with hoisted loops
+    and of `_THUNK_BLOCK_MEMBERS` without; the flat pass otherwise (a GPU, one device on
+    several cores, or at most one block per device).
     """
     cores = _cores() if cores is None else cores
     if backend != "cpu" or cores >= 2 * devices or members % devices:
         return FLAT
     hoisted = loops_hoisted() if hoisted is None else hoisted
-    values = _HOISTED_BLOCK_VALUES if hoisted else _THUNK_BLOCK_VALUES
-    block = max(_LANES, values // max(1, components) // _LANES * _LANES)
+    if hoisted:
+        block = max(_LANES, _HOISTED_BLOCK_VALUES // max(1, components) // _LANES * _LANES)
+    else:
+        block = _THUNK_BLOCK_MEMBERS
     if members // devices <= block:
         return FLAT
     return BlockSchedule(block=block, groups=devices)
