@@ -228,7 +228,24 @@ def _cpu_seconds():
     return usage.ru_utime + usage.ru_stime
 
 
+def equal_chunk(n, devices, per_device=16384):
+    """The chunk size that splits n members into equal chunks of at most the engine's
+    default per device (a multiple of 8 x devices): no chunk is mostly padding."""
+    quantum = 8 * devices
+    chunks = -(-n // (per_device * devices))
+    return -(-(-(-n // chunks)) // quantum) * quantum
+
+
+def default_chunk_work(n, devices, per_device=16384):
+    """Members the engine computes for n with its default chunk (padding included) / n."""
+    quantum = 8 * devices
+    chunk = -(-min(n, per_device * devices) // quantum) * quantum
+    return -(-n // chunk) * chunk / n
+
+
 def _jaxpend_runner(request):
+    import jax
+
     import jaxpend
 
     n, periods, precision = request["n"], request["periods"], request["precision"]
@@ -236,12 +253,15 @@ def _jaxpend_runner(request):
     if request.get("what") == "pass":
         return _pass_runner(A, periods, precision, request.get("block"))
 
+    chunk = equal_chunk(n, jax.local_device_count())
+
     def run():
         # samples = 2 is the engine's minimum; the period detection on 2 samples is
         # negligible next to the integration.
         return jaxpend.bifurcation(
-            A=A, transient=periods - 2, samples=2, precision=precision, quiet=True
-        ).period
+            A=A, transient=periods - 2, samples=2, precision=precision, chunk_size=chunk,
+            quiet=True,
+        ).period  # fmt: skip
 
     return run
 
@@ -263,7 +283,9 @@ def _pass_runner(A, periods, precision, block):
     n = len(A)
     schedule = FLAT if block == "flat" else BlockSchedule(int(block), groups=len(devices))
     dtype = jnp.dtype(precision)
-    a = jax.device_put(A.astype(dtype), jax.sharding.NamedSharding(mesh, shard.spec[1:]))
+    a = jax.device_put(
+        A.astype(dtype), jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("batch"))
+    )
     y0 = jax.device_put(np.stack([np.full(n, 0.5), np.zeros(n)]).astype(dtype), shard)
     fixed = {
         k: np.asarray(v, dtype) for k, v in dict(g=10.0, L=10.0, beta=0.5, omega=2 / 3).items()
@@ -348,10 +370,12 @@ class Worker:
         self.process.wait(timeout=60)
 
 
-def measure(configs, sizes, repeats, scan_n, scan_repeats):
-    """Timings of every (configuration, precision, N), taken in turns, and the scan."""
+def measure(configs, sizes, repeats, scan_n, scan_repeats, scan_blocks=SCAN_BLOCKS, save=None):
+    """Timings of every (configuration, precision, N), taken in turns, and the scan;
+    `save(timings, scan)` after each size (a crash keeps what was measured)."""
     workers = {name: Worker(kind, flags) for name, kind, flags, _ in configs}
-    timings = []
+    timings, scan = [], []
+    save = save or (lambda timings, scan: None)
     try:
         for n in sizes:
             periods = periods_for(n)
@@ -371,14 +395,14 @@ def measure(configs, sizes, repeats, scan_n, scan_repeats):
             for (name, precision), runs in samples.items():
                 timings.append(_summary(name, precision, n, periods, runs))
                 print(json.dumps(timings[-1]), flush=True)
-        scan = []
+            save(timings, scan)
         if scan_n:
             periods = periods_for(scan_n)
             for name in (configs[0][0], "jaxpend, 2 devices, XLA default"):
                 if name not in workers:
                     continue
                 jobs = [dict(what="pass", n=scan_n, periods=periods, precision="float64", block=b)
-                        for b in SCAN_BLOCKS]  # fmt: skip
+                        for b in scan_blocks]  # fmt: skip
                 for job in jobs:
                     workers[name].time(**job)
                 runs = {str(job["block"]): [] for job in jobs}
@@ -388,6 +412,7 @@ def measure(configs, sizes, repeats, scan_n, scan_repeats):
                 for block, rs in runs.items():
                     scan.append(_summary(name, "float64", scan_n, periods, rs) | {"block": block})
                     print(json.dumps(scan[-1]), flush=True)
+                save(timings, scan)
     finally:
         for w in workers.values():
             w.close()
@@ -465,9 +490,13 @@ def _rate_rows(timings, counts, peak):
         steps = t["n"] * t["periods"] * STEPS
         per_step = counts[t["precision"]]["per_step_from_tableau"]
         gflops = steps * per_step / t["s"] / 1e9
+        devices = 2 if "2 devices" in t["what"] else 1
         rows.append(
             t
             | {
+                "default_chunk_work": default_chunk_work(t["n"], devices)
+                if t["what"].startswith("jaxpend")
+                else 1.0,
                 "Msteps_s": steps / t["s"] / 1e6,
                 "Msteps_cpu_s": steps / t["cpu_s"] / 1e6 if t["cpu_s"] > 0 else float("nan"),
                 "gflops": gflops,
@@ -592,6 +621,7 @@ def report(meta, timings, scan, structures, counts, peak, configs):
                 "GFLOP/s",
                 "% of peak",
                 "load",
+                "default chunks: work / N",
             ],
             [
                 [
@@ -604,6 +634,7 @@ def report(meta, timings, scan, structures, counts, peak, configs):
                     r["gflops"],
                     r["pct_peak"],
                     r["load"],
+                    r["default_chunk_work"],
                 ]
                 for r in rows
             ],
@@ -611,7 +642,9 @@ def report(meta, timings, scan, structures, counts, peak, configs):
         "\n`M steps/s`: member steps per wall-clock second; `per CPU-s`: per second of CPU "
         "time of the whole process (all its threads, spinning included), which the other "
         "jobs on the machine disturb less; `load`: the load average before the runs "
-        "(median). Rates use "
+        "(median); the engine's chunks here split N evenly (`chunk_size`), and the last "
+        "column is the work its default chunks (16384 members per device, the last one "
+        "padded) would add. Rates use "
         f"{c64['per_step_from_tableau']:.0f} flops per step in float64 and "
         f"{c32['per_step_from_tableau']:.0f} in float32 (the method's count; libm's sine "
         "executes other instructions).\n",
@@ -720,12 +753,25 @@ def main(quick=False, fma_units=2, write=True, recount=False, repeats=None):
         if not quick:
             for flags in (f"{DEVICES_FLAG} {hoisted}", DEVICES_FLAG):
                 structures[flags] = structure(flags)
+
+        def save(timings, scan):
+            if write:
+                C.write_result(
+                    "flops" + ("_quick" if quick else ""),
+                    "(partial: the run is still going or failed)",
+                    {"meta": meta | {"partial": True}, "configs": configs_json,
+                     "timings": timings, "scan": scan, "structures": structures},
+                )  # fmt: skip
+
+        configs_json = [list(c[:3]) + [list(c[3])] for c in configs]
         timings, scan = measure(
             configs,
             QUICK_SIZES if quick else SIZES,
             repeats,
-            scan_n=None if quick else 20_000,
+            scan_n=4096 if quick else 20_000,
             scan_repeats=repeats,
+            scan_blocks=("flat", 64, 256) if quick else SCAN_BLOCKS,
+            save=save,
         )
         meta["load_end"] = os.getloadavg()[0]
     markdown, rows, scan_rows = report(meta, timings, scan, structures, counts, peak, configs)

@@ -216,6 +216,23 @@ def lyapunov(grid, precisions, periods, transient, deadline):
     return rows
 
 
+def _schedules(scale_sizes, lyap_grid):
+    """The pass's schedule (`jaxpend._integration.blocks`) on this backend for the runs
+    below: the flat pass on a GPU, blocks of members on a CPU with a device per core."""
+    import jax
+
+    from jaxpend._integration.blocks import AutoSchedule
+
+    cases = {f"period_map N={n}": (n, 2) for n in scale_sizes}
+    cases[f"lyapunov_map {lyap_grid}^2"] = (lyap_grid**2, 6)
+    out = {"backend": jax.default_backend(), "devices": jax.local_device_count()}
+    for name, (members, components) in cases.items():
+        schedule = AutoSchedule().resolve(members, components)
+        out[name] = {"block": schedule.block, "groups": schedule.groups}
+    print("schedules", out, flush=True)
+    return out
+
+
 def main(smoke=False, budget=420.0, out_dir=None):
     start = time.perf_counter()
     deadline = start + budget
@@ -235,6 +252,7 @@ def main(smoke=False, budget=420.0, out_dir=None):
         "device_kind": kind,
         "smoke": smoke,
         "published": PUBLISHED,
+        "schedules": _schedules(scale_sizes, lyap_grid),
     }
     results["lorenz"] = lorenz(lorenz_sizes, repeats)
     # Scaling may use the budget up to 55%, the Lyapunov map the rest.
