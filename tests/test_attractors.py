@@ -111,9 +111,7 @@ def five():
 
 
 def _close(ours, theirs, n_ours, n_theirs=4000):
-    error = np.hypot(
-        np.sqrt(ours * (1 - ours) / n_ours), np.sqrt(theirs * (1 - theirs) / n_theirs)
-    )
+    error = np.hypot(np.sqrt(ours * (1 - ours) / n_ours), np.sqrt(theirs * (1 - theirs) / n_theirs))
     return abs(ours - theirs) <= 4 * error
 
 
@@ -144,7 +142,13 @@ def test_fractions_add_up_and_errors_are_binomial(five):
     assert all(x.count >= y.count for x, y in zip(five.attractors, five.attractors[1:]))
     summary = five.summary()
     assert set(summary["attractors"][0]) >= {
-        "id", "kind", "period", "winding", "fraction", "fraction_error", "points"
+        "id",
+        "kind",
+        "period",
+        "winding",
+        "fraction",
+        "fraction_error",
+        "points",
     }
     assert summary["unsettled"] == 0.0 and summary["diverged"] == 0.0
 

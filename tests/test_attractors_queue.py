@@ -176,9 +176,9 @@ def test_long_periods_are_looked_for_when_asked():
     history = _history(values, 48)
     age = jnp.asarray([60], jnp.int32)
     for long, expected in ((True, 20), (False, 0)):
-        period = jax.jit(
-            lambda h, a, flag: settled_period(h, a, 1e-6, 24, 8, (), 1e-3, flag)
-        )(history, age, jnp.asarray(long))
+        period = jax.jit(lambda h, a, flag: settled_period(h, a, 1e-6, 24, 8, (), 1e-3, flag))(
+            history, age, jnp.asarray(long)
+        )
         assert int(period[0]) == expected
 
 
@@ -230,4 +230,3 @@ def test_registry_warns_when_a_cycle_lies_in_a_chaotic_set():
     registry.add_aperiodic(0, grid.index_np(np.array([[0.5, 0.5]])), np.zeros((1, 2)), 0.0)
     registry.add_periodic(0, 1, 0, np.array([0.51, 0.51]), lambda: [[0.51, 0.51]])
     assert registry.warnings and "kept apart" in registry.warnings[0]
-

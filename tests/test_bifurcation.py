@@ -30,7 +30,9 @@ def _cells(mesh, shape):
 def test_bifurcation_cli_writes_npz_and_figure(tmp_path, capsys):
     out, png = tmp_path / "bif.npz", tmp_path / "bif.png"
     with drawn_figures() as figures:
-        code = main(["bifurcation", "--A", "1.40:1.48:16", *SMALL, "--out", str(out), "--plot", str(png)])
+        code = main(
+            ["bifurcation", "--A", "1.40:1.48:16", *SMALL, "--out", str(out), "--plot", str(png)]
+        )
     assert code == 0
     assert "P1" in capsys.readouterr().out
     with np.load(out) as data:

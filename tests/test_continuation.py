@@ -187,9 +187,7 @@ def test_doubling_curves_batched_and_independent():
     # The first two doublings of the cascade (docs/orbits.md, Dopri8 at 64 steps per
     # period, to 1e-10): Tsit5 at 32 steps moves them by its own error (2.6e-7, 2.2e-7).
     np.testing.assert_allclose(curves.curves[:, 0], [1.424873247, 1.459824604], atol=1e-6)
-    reverse = doubling_curves(
-        model, "A", 1.40, 1.48, "omega", omegas[::-1], levels=2, solver=TSIT5
-    )
+    reverse = doubling_curves(model, "A", 1.40, 1.48, "omega", omegas[::-1], levels=2, solver=TSIT5)
     np.testing.assert_array_equal(reverse.curves[:, ::-1], curves.curves)
 
 
