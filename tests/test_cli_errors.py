@@ -63,6 +63,7 @@ BASE = {
     "orbits": ["--A", "1.35", "--max-period", "1", "--seeds", "4", "--out", "OUT/o.npz"],
     "continue": ["--A", "1.40:1.44", "--max-points", "3", "--out", "OUT/b.npz"],
     "cascade": ["--A", "1.40:1.41", "--levels", "1", "--out", "OUT/c.npz"],
+    "attractors": ["--theta0", "-1:1:2", "--v0", "-1:1:2", "--quiet", "--out", "OUT/a.npz"],
     "explore": [],  # only refused flags: a valid one would start the server
 }
 
@@ -158,6 +159,17 @@ CASES = {
         ("--periods", "0", "0"),
         ("--periods", "1", "1"),
         ("--steps-per-period", "0", "0"),
+    ],
+    # Initial states as a grid or a box (START:STOP) with --samples; parameters as
+    # numbers or ranges (a continuation).
+    "attractors": PARAMETERS
+    + UNWRITABLE_FILE
+    + [
+        ("--samples", "0", "0"),
+        ("--threshold", "0", "0"),
+        ("--threshold", "-1", "-1"),
+        ("--max-period", "0", "0"),
+        ("--plot", "/proc/version/x.png", "/proc/version/x.png"),
     ],
     "explore": [("--port", "x", "x"), ("--port", "70000", "70000"), ("--port", "-1", "-1")],
     "bench": PRECISION

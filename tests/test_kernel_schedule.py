@@ -31,6 +31,7 @@ from jaxpend._integration.blocks import (
     schedule_for,
 )
 from jaxpend._integration.one_pass import PassPlan, integrate_pass
+from jaxpend._integration.settings import PassSettings
 from jaxpend._integration.stepping import DEFAULT_SOLVER
 
 RECORD = ("samples", "turns", "log_stretch", "history", "finite")
@@ -99,7 +100,8 @@ def test_blocks_in_segments_give_the_one_program_pass():
     model, y0 = _model_and_state(77, np.float64, per_member_omega=True)
     settings = dict(transient=5, periods=4, samples=2, steps_per_period=8)
     whole = _pass(FLAT, model, y0, **settings)
-    plan = PassPlan(angles=(0,), solver=DEFAULT_SOLVER, schedule=BlockSchedule(16), **settings)
+    pass_settings = PassSettings(precision="float64", solver=DEFAULT_SOLVER, **settings)
+    plan = PassPlan(pass_settings, (0,), schedule=BlockSchedule(16))
     transient, window = jax.jit(plan.advance_transient), jax.jit(plan.advance_window)
     carry = jax.jit(plan.start)(model, y0)
     for start, stop in ((0, 2), (2, 5)):

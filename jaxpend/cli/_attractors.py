@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from .._basins.attractor_settings import AttractorSettings
+from .._core.errors import InputError
 from ._common import (
     OrderedValues,
     UsageError,
@@ -162,9 +163,10 @@ def _classify(args):
                 fixed[name] = float(value[0])
             continue
         if isinstance(value, Box):
+            lower, upper = value
             raise UsageError(
-                f"--{name}: START:STOP is a box for random initial states; a parameter "
-                "takes a number, START:STOP:NUM or a comma list"
+                f"--{name}: got {lower:g}:{upper:g}, a box (START:STOP), which only initial "
+                "states take; allowed for a parameter: a number, START:STOP:NUM or a comma list"
             )
         values = np.asarray(value, float)
         if name in info.positive and not np.all(values > 0):
@@ -229,7 +231,7 @@ def _check(args, info, axes, boxes, ranges) -> dict:
         settings["box"] = box
     try:
         AttractorSettings(**settings)
-    except ValueError as error:
+    except InputError as error:
         raise UsageError(f"--{str(error).replace('_', '-', 1)}") from None
     return settings
 

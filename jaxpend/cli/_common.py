@@ -82,7 +82,7 @@ def parse_values(text: str, flag: str) -> np.ndarray:
                 check_fits_in_memory(
                     8 * num, f"{flag} axis alone: {num} float64 values", advice="use a smaller NUM"
                 )
-            except ValueError as error:
+            except InputError as error:
                 raise UsageError(f"{flag}: {error}") from None
         return np.linspace(start, stop, num)
     items = text.split(",")
@@ -221,7 +221,7 @@ class GridSpec:
 
         try:
             return Grid(self.axes, self.fixed, model=model_from_args(args))
-        except ValueError as error:
+        except InputError as error:
             raise UsageError(f"--{str(error)}") from None
 
 
@@ -408,7 +408,7 @@ def check_run_time(args, *, members, periods, steps_per_period, companions=0, fl
             force=getattr(args, "force", False),
             advice=f"ask for less ({flags}), or pass --force to run it anyway",
         )
-    except ValueError as error:
+    except InputError as error:
         raise UsageError(str(error)) from None
 
 

@@ -70,7 +70,7 @@ def _kept_chunks(args) -> str:
     checkpoint holds some, else ''."""
     if args is None or not hasattr(args, "resume") or not getattr(args, "out", None):
         return ""
-    from ._sweep_command import checkpoint_dir
+    from ._sweep_outputs import checkpoint_dir
 
     directory = checkpoint_dir(args)
     if directory is None:  # a .zarr store: its own checkpoint

@@ -12,6 +12,7 @@ import sys
 
 import numpy as np
 
+from .._core.errors import InputError
 from ._common import (
     GridSpec,
     UsageError,
@@ -81,7 +82,7 @@ def _grid_settings(args, spec):
         **given_options(args, ["chunk_size", "resume"]),
     }
     if args.out is not None:
-        from ._sweep_command import checkpoint_dir, stream_settings
+        from ._sweep_outputs import checkpoint_dir, stream_settings
 
         given["checkpoint"] = checkpoint_dir(args)
         given.update(stream_settings(args))
@@ -89,7 +90,7 @@ def _grid_settings(args, spec):
         raise UsageError("--resume and --checkpoint need --out (the grid's npz)")
     try:
         return SweepSettings(**{**LYAPUNOV_MAP.settings_defaults(given), **given})
-    except ValueError as error:
+    except InputError as error:
         raise UsageError(f"--{error}") from None
 
 
@@ -180,7 +181,7 @@ def _run_grid(args, spec) -> int:
     settings = _grid_settings(args, spec)
     from .._engine.drivers import LYAPUNOV_MAP
     from .._engine.questions import ask
-    from ._sweep_command import finish_sweep
+    from ._sweep_outputs import finish_sweep
 
     grid = spec.grid(args)
     result = ask(LYAPUNOV_MAP, grid, settings, attrs=command_attrs(args))

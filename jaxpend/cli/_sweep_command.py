@@ -23,17 +23,15 @@ question, then `finish_sweep`: write the npz atomically, only then drop the chec
 - Several processes: see `init_distributed` (docs/explorer.md).
 """
 
-import argparse
 import dataclasses
 import os
-import sys
 from collections.abc import Callable
 
 from .._basins.basins import BASINS
+from .._core.errors import InputError
 from .._engine.drivers import BIFURCATION, LYAPUNOV_MAP, PERIOD_MAP
 from .._engine.extras import EXTRAS
 from .._engine.questions import SweepQuestion
-from .._engine.result_files import check_output, output_format
 from .._engine.settings import SweepSettings
 from ._common import (
     GridSpec,
@@ -43,17 +41,16 @@ from ._common import (
     add_option_flags,
     add_output_flags,
     check_run_time,
-    check_writable,
     command_attrs,
     given_options,
     print_json,
 )
+from ._sweep_outputs import check_sweep_paths, finish_sweep, report_store, stream_settings
 
 __all__ = [
     "SweepCommand",
     "COMMANDS",
     "init_distributed",
-    "finish_sweep",
     "basin_measures_report",
 ]
 
@@ -143,7 +140,7 @@ class SweepCommand:
         given.update(stream_settings(args))
         try:
             return SweepSettings(**{**self.question.settings_defaults(given), **given})
-        except ValueError as error:
+        except InputError as error:
             raise UsageError(f"--{str(error).replace('_', '-', 1)}") from None
 
     def run(self, args) -> int:
@@ -178,7 +175,7 @@ class SweepCommand:
             return 0
         sweep = result.sweep
         if settings.store is not None:
-            return _report_store(args, self, result, spec)
+            return report_store(args, self, result, spec)
         finish_sweep(
             args,
             self.name,
@@ -218,57 +215,6 @@ class SweepCommand:
         return 0
 
 
-def checkpoint_dir(args: argparse.Namespace) -> str | None:
-    """`--checkpoint`, or `OUT.partial` beside the output file; None for a .zarr store
-    (its own checkpoint)."""
-    if getattr(args, "checkpoint", None):
-        return args.checkpoint
-    if output_format(args.out) == "zarr":
-        return None
-    return os.path.abspath(args.out) + ".partial"
-
-
-def stream_settings(args) -> dict:
-    """`store` and `worker` of a .zarr --out (checked: --worker needs one, --checkpoint
-    is the store itself)."""
-    worker = getattr(args, "worker", None)
-    if output_format(args.out) != "zarr":
-        if worker is not None:
-            raise UsageError(
-                f"--worker needs a .zarr --out (the store the workers share), got {args.out!r}"
-            )
-        return {}
-    if getattr(args, "checkpoint", None):
-        raise UsageError(
-            "--checkpoint: a .zarr --out is its own checkpoint; leave --checkpoint out"
-        )
-    if worker is not None:
-        from .._engine.settings import parse_worker
-
-        try:
-            worker = parse_worker(worker)
-        except ValueError as error:
-            raise UsageError(f"--{error}") from None
-    return {"store": args.out, "worker": worker}
-
-
-def check_sweep_paths(args: argparse.Namespace) -> str | None:
-    """Refuse unwritable --out, --plot and checkpoint paths, and a format whose extra is
-    missing, before any work; return the checkpoint directory (None for a .zarr)."""
-    kind = check_output(args.out, streamed=True)
-    check_writable(args.out, directory=kind == "zarr")
-    if getattr(args, "plot", None):
-        check_writable(args.plot, "--plot")
-    directory = checkpoint_dir(args)
-    if directory is None:
-        stream_settings(args)
-        return None
-    check_writable(directory, "--checkpoint", directory=True)
-    if os.path.abspath(directory) == os.path.abspath(args.out):
-        raise UsageError(f"--checkpoint: {directory!r} is the output file; give another path")
-    return directory
-
-
 def init_distributed() -> None:
     """Join a multi-process run when one is configured (see docs/explorer.md).
 
@@ -294,71 +240,6 @@ def init_distributed() -> None:
         jax.distributed.initialize(
             num_processes=number("JAX_NUM_PROCESSES"), process_id=number("JAX_PROCESS_ID")
         )
-
-
-def finish_sweep(
-    args, command: str, arrays: dict, checkpoint, *, plot=None, failures: str = ""
-) -> None:
-    """What every sweep command does with its result, in this order: write the npz
-    atomically, only then drop the checkpoint (so a crash in between loses nothing),
-    draw the figure with `plot(path)` when `--plot` was given, and name failed members
-    on stderr."""
-    import sys
-
-    from .._engine.checkpoint import discard_checkpoint
-    from .._engine.result_files import write_result
-
-    write_result(args.out, arrays)
-    discard_checkpoint(checkpoint)
-    if getattr(args, "plot", None) and plot is not None:
-        plot(args.plot)
-    if failures:
-        print(f"jaxpend {command}: {failures}", file=sys.stderr)
-
-
-def _report_store(args, command, result, spec) -> int:
-    """What a sweep streamed into a store reports: no result in memory, so a line (or
-    JSON) about the store, and the figure from the store read whole."""
-    sweep = result.sweep
-    store = sweep.store
-    done, total = len(store.finished()), store.n_chunks()
-    worker = sweep.settings.worker
-    who = f"worker {worker[0]}/{worker[1]}: " if worker else ""
-    if sweep.complete:
-        failures = sweep.failures()
-        if failures:
-            print(f"jaxpend {command.name}: {failures}", file=sys.stderr)
-        if args.plot:
-            loaded = result if result is not sweep else sweep.loaded()
-            command.plot(loaded, args.plot)
-    if args.json:
-        print_json(
-            {
-                "out": args.out,
-                "plot": args.plot if sweep.complete else None,
-                "model": args.model,
-                "axes": list(spec.axes),
-                "grid_shape": list(spec.shape),
-                "precision": args.precision,
-                "chunks_done": done,
-                "chunks": total,
-                "complete": sweep.complete,
-                "worker": list(worker) if worker else None,
-                "failed": sweep.failed if sweep.complete else None,
-            }
-        )
-    elif sweep.complete:
-        names = ", ".join(sweep.data)
-        print(
-            f"{who}wrote {args.out}: {names} over ({', '.join(spec.axes)}), {total} chunks"
-            + (f"; figure {args.plot}" if args.plot else "")
-        )
-    else:
-        print(
-            f"{who}its chunks are in {args.out}; {done} of {total} chunks are done: the store "
-            "is complete once every worker has finished (or run one with --resume)"
-        )
-    return 0
 
 
 def period_summary(period, rotating=None) -> str:
