@@ -15,7 +15,7 @@ or overhead?
 2. Measure, side by side in one run, N amplitudes from 10^3 to 10^6: `jaxpend.bifurcation`
    (the sweep engine, default chunks) with 1 and 2 host devices, with XLA's loops
    dispatched stage by stage (its default, what a Python user gets) and compiled as
-   single kernels (`HOISTED_LOOPS_FLAG`, what the CLI sets with its host devices), in
+   single kernels (`HOISTED_LOOPS_FLAG`, what the CLI sets with JAXPEND_HOISTED_LOOPS=1), in
    float64 and float32; and the same method as a parallel numba loop
    (`_numba_dopri8.py`, both cores) with jaxpend's fast sine and with libm's. Every
    configuration is a process of its own that stays up (compiled once) and the runs

@@ -20,7 +20,10 @@ SMALL = ["--batch", "64", "--cells", "16", "--recurrences", "50", "--quiet"]
         (["--theta0", "-1:1"], "give --samples N"),
         (["--samples", "5"], "--samples needs a box"),
         (["--theta0", "-1:1", "--v0", "-1:1:3", "--samples", "5"], "not both"),
-        (["--A", "1:2", "--theta0", "-1:1", "--samples", "5"], "--A: got 1:2, a box (START:STOP), which only initial states take"),
+        (
+            ["--A", "1:2", "--theta0", "-1:1", "--samples", "5"],
+            "--A: got 1:2, a box (START:STOP), which only initial states take",
+        ),
         (["--A", "1:2:3", "--omega", "1,2", "--beta", "1,2"], "one or two parameter ranges"),
         (["--box", "w=0:1"], "no state component"),
         (["--box", "v=0"], "expected NAME=LO:HI"),

@@ -19,7 +19,7 @@ block's stages stay in L1/L2 for all its periods.
   threshold nothing is split and each device's program keeps to its own thread: the
   blocks hold `_THUNK_BLOCK_MEMBERS` (64) members.
 - With XLA's option `xla_cpu_small_while_loop_byte_threshold` raised
-  (`HOISTED_LOOPS_FLAG`, which the CLI sets with its host devices), a loop is compiled
+  (`HOISTED_LOOPS_FLAG`, which the CLI sets with JAXPEND_HOISTED_LOOPS=1), a loop is compiled
   into one kernel, on one thread, with no dispatch between the stages: 1.25x the speed
   per core of the default, at any block size. The blocks are then sized for the cache
   (`_HOISTED_BLOCK_VALUES`, 256 pendulum members: 53 kB of stages).
@@ -48,6 +48,9 @@ import os
 import jax
 import jax.numpy as jnp
 
+from .._core.errors import InputError
+from .._core.xla_flags import HOISTED_LOOPS_FLAG, loops_hoisted
+
 __all__ = [
     "AutoSchedule",
     "BlockSchedule",
@@ -69,27 +72,6 @@ _THUNK_BLOCK_MEMBERS = 64
 _HOISTED_BLOCK_VALUES = 512
 # Blocks are a multiple of the float64 lanes of an AVX-512 register.
 _LANES = 8
-# The XLA option under which a while loop whose iterations touch fewer bytes than this
-# is compiled as one kernel (XLA:CPU's SmallWhileLoopHoistingPass; the default is 1 kB).
-_HOISTING_OPTION = "xla_cpu_small_while_loop_byte_threshold"
-HOISTED_LOOPS_FLAG = f"--xla_backend_extra_options={_HOISTING_OPTION}=1000000000"
-
-
-def loops_hoisted(xla_flags: str | None = None) -> bool:
-    """Whether XLA compiles loops into single kernels in this process: `_HOISTING_OPTION`
-    set above its 1 kB default in `XLA_FLAGS`, which XLA reads when JAX starts its CPU
-    backend (default: the environment's)."""
-    flags = os.environ.get("XLA_FLAGS", "") if xla_flags is None else xla_flags
-    for word in flags.split():
-        if word.startswith("--xla_backend_extra_options="):
-            for entry in word.partition("=")[2].split(","):
-                key, _, value = entry.partition("=")
-                if key == _HOISTING_OPTION:
-                    try:
-                        return int(value) > 1024
-                    except ValueError:
-                        return False
-    return False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -107,11 +89,11 @@ class BlockSchedule:
 
     def __post_init__(self):
         if self.block is not None and (self.block < _LANES or self.block % _LANES):
-            raise ValueError(
+            raise InputError(
                 f"block must be None or a multiple of {_LANES} members, got {self.block!r}"
             )
         if self.groups < 1:
-            raise ValueError(f"groups must be >= 1, got {self.groups!r}")
+            raise InputError(f"groups must be >= 1, got {self.groups!r}")
 
 
 FLAT = BlockSchedule()

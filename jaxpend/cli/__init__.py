@@ -82,7 +82,14 @@ def build_parser(model_name: str = DEFAULT_MODEL) -> argparse.ArgumentParser:
 
 
 def _use_all_host_cores() -> None:
-    """One XLA host device per CPU core, unless XLA_FLAGS already chooses.
+    """One XLA host device per CPU core, unless XLA_FLAGS already chooses; with
+    JAXPEND_HOISTED_LOOPS=1 also each device's loops compiled as single kernels
+    (`_core/xla_flags.py`), unless XLA_FLAGS sets backend options itself.
+
+    The hoisted loops are an opt-in, not the default: they change the last bits of
+    programs over one or a few members (`simulate` of one trajectory, `lyapunov` at one
+    point, an orbit's multipliers), so a default would make those results depend on a
+    switch (docs/design.md, section 6).
 
     XLA runs one computation on one host device single-threaded; the sweep engine shards
     each chunk over all local devices, so N host devices use N cores (measured in
@@ -93,12 +100,6 @@ def _use_all_host_cores() -> None:
     """
     import os
 
-    flags = os.environ.get("XLA_FLAGS", "")
-    if "xla_force_host_platform_device_count" in flags:
-        return
-    setting = os.environ.get("JAXPEND_HOST_DEVICES", "").strip()
-    if setting in ("0", "1"):
-        return
     if "jax" in sys.modules:  # JAX may already have created its backends
         try:
             # JAX has no public query for this; without it, a backend created earlier
@@ -110,11 +111,36 @@ def _use_all_host_cores() -> None:
         except (ImportError, AttributeError):
             return
     try:
-        count = int(setting) if setting else len(os.sched_getaffinity(0))
-    except (ValueError, AttributeError):
-        count = os.cpu_count() or 1
-    if count > 1:
-        os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={count}".strip()
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:
+        cores = os.cpu_count() or 1
+    flags = host_device_flags(os.environ, cores)
+    if flags is not None:
+        os.environ["XLA_FLAGS"] = flags
+
+
+def host_device_flags(environ, cores: int) -> str | None:
+    """The `XLA_FLAGS` that `_use_all_host_cores` sets from `environ` (XLA_FLAGS,
+    JAXPEND_HOST_DEVICES, JAXPEND_HOISTED_LOOPS) on `cores` cores; None to leave them."""
+    flags = environ.get("XLA_FLAGS", "")
+    if "xla_force_host_platform_device_count" in flags:
+        return None
+    setting = environ.get("JAXPEND_HOST_DEVICES", "").strip()
+    if setting in ("0", "1"):
+        return None
+    try:
+        count = int(setting) if setting else cores
+    except ValueError:
+        count = cores
+    if count <= 1:
+        return None
+    flags = f"{flags} --xla_force_host_platform_device_count={count}"
+    hoist = environ.get("JAXPEND_HOISTED_LOOPS", "").strip() in ("1", "true", "yes")
+    if hoist and "xla_backend_extra_options" not in flags:  # the user's own options win
+        from .._core.xla_flags import HOISTED_LOOPS_FLAG
+
+        flags = f"{flags} {HOISTED_LOOPS_FLAG}"
+    return flags.strip()
 
 
 def _refuse_other_models_flags(parser, argv, extras, model_name) -> None:
