@@ -171,3 +171,34 @@ def line_data(ax) -> list[np.ndarray]:
 
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def round_trip_every_format(result, tmp_path, name, **to_xarray):
+    """Write `result` as npz, netCDF and Zarr, read each back with `jaxpend.open_result`:
+    the Dataset must be identical to `to_xarray()`, and every variable equal to the npz's
+    array bit for bit (dtype included). Returns the Dataset. Needs jaxpend[xarray]."""
+    import jaxpend
+    from jaxpend._engine.result_files import write_result
+
+    arrays = result.arrays(**to_xarray) if to_xarray else result.arrays()
+    expected = result.to_xarray(**to_xarray)
+    for kind in ("npz", "nc", "zarr"):
+        path = tmp_path / f"{name}.{kind}"
+        write_result(str(path), arrays)
+        back = jaxpend.open_result(path).load()
+        assert back.identical(expected), (kind, back, expected)
+        with np.load(tmp_path / f"{name}.npz") as npz:
+            for variable, entry in labels_of(npz)["variables"].items():
+                stored = npz[entry.get("key", variable)]
+                assert back[variable].dtype == stored.dtype, (kind, variable)
+                np.testing.assert_array_equal(back[variable].values, stored, strict=True)
+    return expected
+
+
+def labels_of(npz):
+    """The Dataset description an npz carries (`jaxpend._core.labelled`)."""
+    import json
+
+    from jaxpend._core.labelled import LABELS_KEY
+
+    return json.loads(str(npz[LABELS_KEY]))

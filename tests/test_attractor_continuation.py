@@ -13,6 +13,7 @@ are gone and a single large period-1 orbit across both wells attracts every stat
 
 import numpy as np
 import pytest
+from helpers import round_trip_every_format
 
 import jaxpend
 from jaxpend._basins.continuation import global_continuation
@@ -129,3 +130,15 @@ def test_the_two_wells_tip_over_into_one_large_orbit(tipping):
 def test_bad_continuations_are_refused(keywords, message):
     with pytest.raises(InputError, match=message):
         global_continuation(theta0=(-1, 1), samples=4, **keywords)
+
+
+def test_the_curves_round_trip_as_labelled_data(tipping, tmp_path):
+    pytest.importorskip("xarray")  # the test extra installs jaxpend[xarray]
+    ds = round_trip_every_format(tipping, tmp_path, "continuation")
+    assert ds.fractions.dims == ("gamma", "attractor") and ds.mean_point.dims[-1] == "component"
+    np.testing.assert_array_equal(ds.gamma.values, [0.15, 0.2, 0.34])
+    np.testing.assert_array_equal(ds.fractions.values, tipping.fractions)
+    assert ds.attractor.values.tolist() == list(tipping.attractor_ids)
+    assert ds.attrs["threshold"] == 0.5 and "gamma" not in ds.attrs
+    samples = tipping.results[0].to_xarray()  # random states: the labels over `member`
+    assert samples.label.dims == ("member",) and samples.attrs["box_x0"] == [-2.2, 2.2]

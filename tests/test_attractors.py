@@ -23,7 +23,7 @@ Every call shares one batch size (64 slots) and the settings of the section grid
 
 import numpy as np
 import pytest
-from helpers import dop853, pendulum_rhs
+from helpers import dop853, pendulum_rhs, round_trip_every_format
 
 import jaxpend
 from jaxpend._basins.find_attractors import basins_fractions, find_attractors
@@ -186,3 +186,17 @@ def test_the_double_well_fractions_of_attractorsjl():
 def test_bad_input_is_refused_naming_the_argument(keywords, message):
     with pytest.raises(InputError, match=message):
         find_attractors(**keywords)
+
+
+def test_the_grid_round_trips_as_labelled_data(pendulum_grid, tmp_path):
+    pytest.importorskip("xarray")  # the test extra installs jaxpend[xarray]
+    ds = round_trip_every_format(pendulum_grid, tmp_path, "attractors")
+    assert ds.label.dims == ("theta0", "v0") and ds.theta0.attrs["long_name"] == "initial angle"
+    np.testing.assert_array_equal(ds.theta0.values, np.linspace(-3.0, 3.0, 12))
+    np.testing.assert_array_equal(ds.label.values, pendulum_grid.labels)
+    attractors = pendulum_grid.attractors
+    assert ds.attractor.values.tolist() == [a.id for a in attractors]
+    assert ds.attractor_period.values.tolist() == [a.period for a in attractors]
+    assert ds.attractor_kind.values.tolist() == [a.kind for a in attractors]
+    assert ds.attrs["result"] == "Attractors" and ds.attrs["initial_states"] == "grid"
+    assert ds.attrs["A"] == 1.35 and ds.attrs["precision"] == "float64"

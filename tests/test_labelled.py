@@ -12,10 +12,9 @@ import os
 
 import numpy as np
 import pytest
+from helpers import round_trip_every_format
 
 import jaxpend
-from jaxpend._core.labelled import LABELS_KEY
-from jaxpend._engine.result_files import write_result
 
 # Every test but the last needs the extra (in the test extra, so CI runs them); the last
 # runs with and without it.
@@ -29,29 +28,6 @@ A = np.linspace(1.3, 1.5, 24)
 SMALL = dict(transient=10, samples=8, chunk_size=8)
 
 
-def _round_trip(result, tmp_path, name, **to_xarray):
-    """Write `result` in every format, read each back; return its Dataset."""
-    arrays = result.arrays(**to_xarray) if to_xarray else result.arrays()
-    expected = result.to_xarray(**to_xarray)
-    for kind in FORMATS:
-        path = tmp_path / f"{name}.{kind}"
-        write_result(str(path), arrays)
-        back = jaxpend.open_result(path).load()
-        assert back.identical(expected), (kind, back, expected)
-        with np.load(tmp_path / f"{name}.npz") as npz:
-            for variable, entry in _schema(npz)["variables"].items():
-                stored = npz[entry.get("key", variable)]
-                assert back[variable].dtype == stored.dtype, (kind, variable)
-                np.testing.assert_array_equal(back[variable].values, stored, strict=True)
-    return expected
-
-
-def _schema(npz):
-    import json
-
-    return json.loads(str(npz[LABELS_KEY]))
-
-
 @pytest.fixture(scope="module")
 def orbit_diagram():
     return jaxpend.bifurcation(A=A, lyapunov=True, **SMALL)
@@ -59,7 +35,7 @@ def orbit_diagram():
 
 @needs_extra
 def test_sweep_round_trips_with_its_grid_and_attributes(orbit_diagram, tmp_path):
-    ds = _round_trip(orbit_diagram, tmp_path, "sweep")
+    ds = round_trip_every_format(orbit_diagram, tmp_path, "sweep")
     assert dict(ds.sizes) == {"A": 24, "sample": 8, "exponent": 2}
     np.testing.assert_array_equal(ds.A.values, A)
     assert ds.A.attrs == {"long_name": "drive amplitude", "units": "rad/s^2"}
@@ -79,7 +55,7 @@ def test_sweep_round_trips_with_its_grid_and_attributes(orbit_diagram, tmp_path)
 
 
 @needs_extra
-def test_maps_and_basins_round_trip(tmp_path):
+def test_maps_and_basinsround_trip_every_format(tmp_path):
     lyap = jaxpend.lyapunov_map(
         A=np.linspace(1.3, 1.5, 4),
         omega=np.linspace(0.6, 0.7, 4),
@@ -87,18 +63,18 @@ def test_maps_and_basins_round_trip(tmp_path):
         periods=8,
         chunk_size=8,
     )
-    ds = _round_trip(lyap, tmp_path, "lyap")
+    ds = round_trip_every_format(lyap, tmp_path, "lyap")
     assert ds.lambda_2.dims == ("A", "omega") and ds.omega.attrs["units"] == "rad/s"
     np.testing.assert_array_equal(ds.lambda_2.values, ds.spectrum.values[..., 1])
     basins = jaxpend.basins(theta0=np.linspace(-3, 3, 4), v0=np.linspace(-2, 2, 4), A=1.35, **SMALL)
-    ds = _round_trip(basins, tmp_path, "basins")
+    ds = round_trip_every_format(basins, tmp_path, "basins")
     assert ds.label.dims == ("theta0", "v0") and ds.theta0.attrs["long_name"] == "initial angle"
     assert ds.attractor.values.tolist() == list(range(1, len(basins.attractor_period) + 1))
     assert ds.attrs["result"] == "Basins" and ds.attrs["match_tol"] == 1e-3
 
 
 @needs_extra
-def test_trajectories_and_spectra_round_trip(tmp_path):
+def test_trajectories_and_spectraround_trip_every_format(tmp_path):
     # Made by hand, as `simulate` and `tangent_lyapunov` make them (their programs are
     # tested elsewhere; the labels are what is tested here).
     from jaxpend._analysis.tangent_lyapunov import LyapunovSpectrum
@@ -114,7 +90,7 @@ def test_trajectories_and_spectra_round_trip(tmp_path):
         precision="float64",
         provenance=how,
     )
-    ds = _round_trip(sim, tmp_path, "sim", model=model)
+    ds = round_trip_every_format(sim, tmp_path, "sim", model=model)
     assert ds.ys.dims == ("A", "time", "component")
     np.testing.assert_array_equal(ds.A.values, np.linspace(1.3, 1.5, 3))
     assert ds.component.values.tolist() == ["theta", "v"] and ds.time.attrs["units"] == "s"
@@ -127,9 +103,9 @@ def test_trajectories_and_spectra_round_trip(tmp_path):
         precision="float64",
         provenance=how,
     )
-    ds = _round_trip(spectrum, tmp_path, "spectrum", model=model)
+    ds = round_trip_every_format(spectrum, tmp_path, "spectrum", model=model)
     assert ds.exponents.dims == ("A", "exponent") and ds.ys.dims == ("A", "sample", "component")
-    flat = _round_trip(spectrum, tmp_path, "flat")  # no model: the batch is `member`
+    flat = round_trip_every_format(spectrum, tmp_path, "flat")  # no model: the batch is `member`
     assert flat.exponents.dims == ("member", "exponent")
 
 
@@ -148,7 +124,7 @@ def _provenance():
 
 
 @needs_extra
-def test_orbit_results_round_trip(tmp_path):
+def test_orbit_resultsround_trip_every_format(tmp_path):
     # Made by hand, as `find_orbits`, `continue_orbit`, `cascade` and `doubling_curves`
     # make them (each takes minutes of compiling on 2 cores; tests/test_orbits.py runs
     # them).
@@ -161,7 +137,7 @@ def test_orbit_results_round_trip(tmp_path):
     mu = np.array([0.5 + 0.1j, 0.5 - 0.1j])
     orbit = PeriodicOrbit(1, (1,), np.array([0.1, 0.2]), np.array([[0.1, 0.2]]), mu, True, 1e-12)
     search = OrbitSearch((orbit, orbit), 16, (2,), True, "2 orbits", made)
-    ds = _round_trip(search, tmp_path, "orbits")
+    ds = round_trip_every_format(search, tmp_path, "orbits")
     assert ds.multipliers.dtype == complex and ds.state.dims == ("orbit", "component")
     assert ds.attrs["A"] == 1.4 and ds.attrs["solver"] == "Dopri8"
     values = np.array([1.40, 1.41, 1.43])
@@ -180,16 +156,16 @@ def test_orbit_results_round_trip(tmp_path):
         {"g": 10.0},
         made,
     )
-    ds = _round_trip(branch, tmp_path, "branch")
+    ds = round_trip_every_format(branch, tmp_path, "branch")
     assert ds.A.dims == ("point",) and ds.attrs["parameter"] == "A" and "A" not in ds.attrs
     np.testing.assert_array_equal(ds.A.values, values)
     assert ds.event_kind.attrs["flag_meanings"] == "doubling fold neimark_sacker"
     assert ds.A.attrs["units"] == "rad/s^2"
     cascade = Cascade("A", (_event(), _event()), np.zeros(0), (), True, "2", provenance=made)
-    ds = _round_trip(cascade, tmp_path, "cascade")
+    ds = round_trip_every_format(cascade, tmp_path, "cascade")
     assert ds.value.dims == ("doubling",) and ds.attrs["feigenbaum"] == pytest.approx(4.6692016)
     empty = Cascade("A", (), np.zeros(0), (), False, "not periodic", provenance=made)
-    assert _round_trip(empty, tmp_path, "empty").sizes["doubling"] == 0
+    assert round_trip_every_format(empty, tmp_path, "empty").sizes["doubling"] == 0
     curves = DoublingCurves(
         "A",
         "omega",
@@ -200,7 +176,7 @@ def test_orbit_results_round_trip(tmp_path):
         "1 of 2",
         made,
     )
-    ds = _round_trip(curves, tmp_path, "curves")
+    ds = round_trip_every_format(curves, tmp_path, "curves")
     assert ds.curves.dims == ("level", "omega") and ds.level.values.tolist() == [1]
 
 
@@ -268,9 +244,12 @@ def test_a_store_killed_mid_way_resumes_to_the_uninterrupted_result(
 
 
 @needs_extra
-def test_three_workers_one_killed_and_rerun_fill_one_store(orbit_diagram, tmp_path, monkeypatch):
+def test_three_workers_one_killed_and_rerun_fill_one_store(tmp_path, monkeypatch):
+    # Chunks are a multiple of 8 members per device (the engine's rule), so 48 members in
+    # chunks of 16 make 3 chunks, one per worker, on the suite's 2 host devices (and 1).
     path = str(tmp_path / "workers.zarr")
-    run = dict(A=A, lyapunov=True, **SMALL, store=path)  # 3 chunks, one per worker
+    sweep = dict(A=np.linspace(1.3, 1.5, 48), lyapunov=True, **{**SMALL, "chunk_size": 16})
+    run = dict(sweep, store=path)
     first = jaxpend.bifurcation(**run, worker=(0, 3))
     assert not first.complete
     _interrupt_after(monkeypatch, 0)
@@ -282,7 +261,7 @@ def test_three_workers_one_killed_and_rerun_fill_one_store(orbit_diagram, tmp_pa
     assert done == 2, done  # worker 1's chunk is missing (half written)
     assert jaxpend.bifurcation(**run, worker=(1, 3)).complete  # rerun: completes the store
     back = jaxpend.open_result(path).load()
-    assert back.identical(orbit_diagram.to_xarray())
+    assert back.identical(jaxpend.bifurcation(**sweep).to_xarray())
 
 
 @needs_extra

@@ -16,6 +16,8 @@ import dataclasses
 
 import numpy as np
 
+from .._core.labelled import attach, to_dataset
+from .attractor_labels import attractors_labels
 from .attractor_lyapunov import kind_of
 from .queue_step import DIVERGED as CODE_DIVERGED
 from .queue_step import HOME_APERIODIC, HOME_PERIODIC, NEW_APERIODIC, NEW_PERIODIC
@@ -189,7 +191,7 @@ class Attractors:
         return lines + [f"warning: {w}" for w in self.warnings]
 
     def arrays(self) -> dict:
-        """Everything as numpy arrays, for `np.savez`."""
+        """Everything as numpy arrays, for `np.savez`, with the Dataset's description."""
         out = {"label": self.labels, "periods_run": self.periods}
         out.update({name: np.asarray(v) for name, v in self.axes.items()})
         out["axis_names"] = np.asarray(list(self.axes), dtype=str)
@@ -214,7 +216,16 @@ class Attractors:
         )
         out["unsettled"] = np.asarray(self.unsettled)
         out["diverged"] = np.asarray(self.diverged)
-        return out
+        return attach(out, attractors_labels(self))
+
+    def to_xarray(self):
+        """The result as an `xarray.Dataset`: `label` over the grid's axes (or over
+        `member` for random or given initial states), the attractors along `attractor`,
+        units and settings as attributes (`attractor_labels.py`).
+
+        **Raises:** `MissingExtraError` without the extra `jaxpend[xarray]`.
+        """
+        return to_dataset(self.arrays())
 
 
 def group_result(run, group: int, init) -> Attractors:

@@ -33,6 +33,8 @@ import dataclasses
 import numpy as np
 
 from .._core.errors import InputError
+from .._core.labelled import attach, to_dataset
+from .attractor_labels import continuation_labels
 from .attractor_result import group_result
 from .attractor_settings import AttractorSettings
 from .initial_states import initial_states, model_with, split_names
@@ -140,7 +142,15 @@ class Continuation:
             mean_point=self.mean_point,
             state_names=np.asarray(self.state_names, dtype=str),
         )
-        return out
+        return attach(out, continuation_labels(self))
+
+    def to_xarray(self):
+        """The curves as an `xarray.Dataset` over the swept parameters and `attractor`
+        (the matched ids), units and settings as attributes (`attractor_labels.py`).
+
+        **Raises:** `MissingExtraError` without the extra `jaxpend[xarray]`.
+        """
+        return to_dataset(self.arrays())
 
 
 def global_continuation(

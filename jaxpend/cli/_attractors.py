@@ -23,12 +23,14 @@ from ._common import (
     add_model_flags,
     add_option_flags,
     add_output_flags,
+    check_out,
     check_run_time,
     check_writable,
     given_options,
     model_from_args,
     positive_int,
     print_json,
+    with_command,
 )
 
 __all__ = ["add_parser", "run", "Box"]
@@ -139,7 +141,7 @@ def add_parser(subparsers, model_name):
     group.add_argument("--quiet", action="store_true", help="no progress output")
     group.add_argument("--plot", default=None, metavar="PNG", help="also draw the figure")
     add_force_flag(group)
-    add_output_flags(parser, out_help="npz file (default: none)")
+    add_output_flags(parser, out_help="output (default: none): .npz, .nc or .zarr")
     parser.set_defaults(func=run)
     return parser
 
@@ -240,7 +242,7 @@ def run(args) -> int:
     info, axes, boxes, fixed, ranges, numbers = _classify(args)
     settings = _check(args, info, axes, boxes, ranges)
     if args.out is not None:
-        check_writable(args.out)
+        check_out(args.out)
     if args.plot is not None:
         check_writable(args.plot, "--plot")
     if args.plot is not None and ranges and len(ranges) != 1:
@@ -274,9 +276,9 @@ def run(args) -> int:
 
     result = find_attractors(model, **keywords)
     if args.out is not None:
-        from .._core.files import save_npz_atomic
+        from .._engine.result_files import write_result
 
-        save_npz_atomic(args.out, result.arrays())
+        write_result(args.out, with_command(result.arrays(), args))
     if args.plot is not None:
         from ..plot._attractors import plot_attractor_basins, plot_attractor_samples
 
@@ -314,9 +316,9 @@ def _continuation(args, model, keywords, ranges) -> int:
 
     result = global_continuation(model, threshold=args.threshold, **keywords, **ranges)
     if args.out is not None:
-        from .._core.files import save_npz_atomic
+        from .._engine.result_files import write_result
 
-        save_npz_atomic(args.out, result.arrays())
+        write_result(args.out, with_command(result.arrays(), args))
     if args.plot is not None:
         from ..plot._attractors import plot_fractions
 
