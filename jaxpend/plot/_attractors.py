@@ -4,23 +4,11 @@ parameter with each attractor's properties under them."""
 import numpy as np
 
 from .._core.errors import InputError
-from ._common import edges, pyplot
+from ._common import PALETTE, edges, pyplot
 from ._orbit_diagram import AXIS_LABELS
 
 __all__ = ["plot_attractor_basins", "plot_attractor_samples", "plot_fractions", "PALETTE"]
 
-PALETTE = (
-    "#4c72b0",
-    "#dd8452",
-    "#55a868",
-    "#c44e52",
-    "#8172b3",
-    "#937860",
-    "#da8bc3",
-    "#ccb974",
-    "#64b5cd",
-    "#8c8c8c",
-)
 _UNSETTLED, _DIVERGED = "#d9d9d9", "#202020"
 
 

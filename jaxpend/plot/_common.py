@@ -1,8 +1,24 @@
-"""What every figure module shares: a headless pyplot and cell edges for maps."""
+"""What every figure module shares: a headless pyplot, cell edges for maps and the
+categorical palette."""
 
 import numpy as np
 
-__all__ = ["pyplot", "edges"]
+__all__ = ["pyplot", "edges", "PALETTE"]
+
+# seaborn's "deep" palette: one colour per category (attractor, period), in this order in
+# every figure, so that the first attractor has the same colour in each.
+PALETTE = (
+    "#4c72b0",
+    "#dd8452",
+    "#55a868",
+    "#c44e52",
+    "#8172b3",
+    "#937860",
+    "#da8bc3",
+    "#ccb974",
+    "#64b5cd",
+    "#8c8c8c",
+)
 
 
 def pyplot():

@@ -3,7 +3,7 @@
 import numpy as np
 
 from .._core.errors import InputError
-from ._common import edges, pyplot
+from ._common import PALETTE, edges, pyplot
 from ._orbit_diagram import AXIS_LABELS
 
 __all__ = ["plot_period_map", "plot_basins"]
@@ -41,17 +41,7 @@ def plot_period_map(result, path: str) -> None:
     for k, p in enumerate(classes):
         codes[period == p] = k
     names = ["none"] + [f"P{p}" for p in classes[1:]] + ["other P"]
-    colours = [
-        "#202020",
-        "#4c72b0",
-        "#dd8452",
-        "#55a868",
-        "#c44e52",
-        "#8172b3",
-        "#937860",
-        "#da8bc3",
-        "#ccb974",
-    ]
+    colours = ["#202020", *PALETTE[:8]]
     winding = np.asarray(result.winding)
     motion = np.where(period == 0, 0, np.where(winding == 0, 1, np.where(winding > 0, 2, 3)))
     has_lyapunov = result.lambda_max is not None
@@ -113,18 +103,8 @@ def plot_basins(result, path: str, *, max_labels: int = 9) -> None:
     k = len(result.attractor_period)
     shown = min(k, max_labels)
     codes = np.where(labels > shown, shown + 1, labels)
-    palette = [
-        "#4c72b0",
-        "#dd8452",
-        "#55a868",
-        "#c44e52",
-        "#8172b3",
-        "#937860",
-        "#da8bc3",
-        "#ccb974",
-        "#64b5cd",
-    ]
-    colours = ["#202020"] + palette[:shown] + ["#bbbbbb"]
+    # Nine colours at most: attractors past the ninth share the grey of the smaller ones.
+    colours = ["#202020", *PALETTE[: min(shown, 9)], "#bbbbbb"]
     legend = ["no periodic attractor"]
     for i in range(shown):
         w = int(result.attractor_winding[i])
