@@ -128,23 +128,27 @@ def initial_states(model, given: dict, *, samples=None, seed=0, y0=None) -> Init
     return InitialStates(np.stack(columns, axis=-1), "grid", shape or (1,), axes, {}, fixed)
 
 
+def _integer(value, name: str, *, minimum: int) -> int:
+    """`value` as an int >= minimum.
+
+    **Raises:** `InputError` naming `name` for a bool (True is not a count), a
+    non-integer or a value below `minimum`.
+    """
+    wrong = f"{name} must be an integer >= {minimum}, got"
+    if isinstance(value, bool):
+        raise InputError(f"{wrong} {value!r}")
+    try:
+        number = operator.index(value)
+    except TypeError:
+        raise InputError(f"{wrong} {value!r}") from None
+    if number < minimum:
+        raise InputError(f"{wrong} {number}")
+    return number
+
+
 def _random(names, defaults, given, samples, seed) -> InitialStates:
-    if isinstance(samples, bool):
-        raise InputError(f"samples must be an integer >= 1, got {samples!r}")
-    try:
-        count = operator.index(samples)
-    except TypeError:
-        raise InputError(f"samples must be an integer >= 1, got {samples!r}") from None
-    if count < 1:
-        raise InputError(f"samples must be an integer >= 1, got {count}")
-    if isinstance(seed, bool):
-        raise InputError(f"seed must be an integer >= 0, got {seed!r}")
-    try:
-        seed = operator.index(seed)
-    except TypeError:
-        raise InputError(f"seed must be an integer >= 0, got {seed!r}") from None
-    if seed < 0:
-        raise InputError(f"seed must be an integer >= 0, got {seed}")
+    count = _integer(samples, "samples", minimum=1)
+    seed = _integer(seed, "seed", minimum=0)
     box, fixed = {}, {}
     for name in names:
         if name not in given:
