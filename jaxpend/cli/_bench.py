@@ -92,20 +92,24 @@ def run(args) -> int:
         def rhs(t, y, a):
             return [y[1], -np.sin(y[0]) - 0.5 * y[1] + a * np.sin(2.0 / 3.0 * t)]
 
-        ref = np.array(
-            [
-                solve_ivp(
-                    rhs,
-                    (0.0, _T1),
-                    [0.5, 0.0],
-                    method="DOP853",
-                    rtol=1e-13,
-                    atol=1e-13,
-                    args=(float(A[i]),),
-                ).y[:, -1]
-                for i in check
-            ]
-        )
+        def reference(amplitudes):
+            """The states at _T1 by DOP853 at rtol = atol = 1e-13, one per amplitude."""
+            return np.array(
+                [
+                    solve_ivp(
+                        rhs,
+                        (0.0, _T1),
+                        [0.5, 0.0],
+                        method="DOP853",
+                        rtol=1e-13,
+                        atol=1e-13,
+                        args=(float(a),),
+                    ).y[:, -1]
+                    for a in amplitudes
+                ]
+            )
+
+        ref = reference(A[check])
         jax_error = float(np.max(np.abs(final[check] - ref)))
         subset = A[np.linspace(0, n - 1, min(args.odeint_subset, n)).round().astype(int)]
         t_grid = np.linspace(0.0, _T1, 20000)
@@ -115,20 +119,7 @@ def run(args) -> int:
             for a in subset
         ]
         per = (time.perf_counter() - start) / len(subset)
-        od_ref = np.array(
-            [
-                solve_ivp(
-                    rhs,
-                    (0.0, _T1),
-                    [0.5, 0.0],
-                    method="DOP853",
-                    rtol=1e-13,
-                    atol=1e-13,
-                    args=(float(a),),
-                ).y[:, -1]
-                for a in subset
-            ]
-        )
+        od_ref = reference(subset)
         od_error = float(np.max(np.abs(np.array(od) - od_ref)))
     else:
         jax_error = od_error = per = float("nan")
