@@ -29,6 +29,7 @@ import zipfile
 import numpy as np
 
 from .._core.errors import CheckpointBusyError, CheckpointError, InputError
+from .._core.file_lock import FileLock
 from .._core.files import save_npz_atomic, write_text_atomic
 
 __all__ = [
@@ -107,7 +108,7 @@ class CheckpointStore:
 
     def __init__(self, directory: str):
         self.directory = directory
-        self._lock_file = None
+        self._lock = FileLock(os.path.join(directory, _LOCK))
 
     def chunk_path(self, index: int) -> str:
         return os.path.join(self.directory, f"chunk-{index:06d}.npz")
@@ -119,38 +120,21 @@ class CheckpointStore:
 
         **Raises:** `CheckpointBusyError` while another process holds it.
         """
-        import fcntl
-
         os.makedirs(self.directory, exist_ok=True)
-        path = os.path.join(self.directory, _LOCK)
-        handle = open(path, "a+")
-        try:
-            fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            handle.seek(0)
-            owner = handle.read().strip() or "another process"
-            handle.close()
-            raise CheckpointBusyError(
-                f"checkpoint {self.directory!r} is in use by {owner}: a second run would "
-                "interleave with it; wait for that run to finish (or stop it), then rerun "
-                "with --resume if it did not finish"
-            ) from None
-        except OSError:
-            # A filesystem without locks: run unlocked rather than not at all.
-            handle.close()
-            return
-        handle.seek(0)
-        handle.truncate()
         started = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
-        handle.write(f"process {os.getpid()} on {socket.gethostname()}, started {started}\n")
-        handle.flush()
-        self._lock_file = handle
+        stamp = f"process {os.getpid()} on {socket.gethostname()}, started {started}\n"
+        owner = self._lock.acquire(stamp)
+        if owner is not None:
+            who = owner.strip() or "another process"
+            raise CheckpointBusyError(
+                f"checkpoint {self.directory!r} is in use by {who}: "
+                "a second run would interleave with it; wait for that run to finish (or stop "
+                "it), then rerun with --resume if it did not finish"
+            )
 
     def close(self) -> None:
         """Release the lock (the operating system also drops it when the process ends)."""
-        if self._lock_file is not None:
-            self._lock_file.close()
-            self._lock_file = None
+        self._lock.release()
 
     # ------------------------------------------------------------------ the manifest
 

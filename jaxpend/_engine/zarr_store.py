@@ -49,6 +49,7 @@ import socket
 import numpy as np
 
 from .._core.errors import CheckpointBusyError, CheckpointError
+from .._core.file_lock import FileLock
 from .._core.files import write_text_atomic
 from .._core.labelled import require
 from .checkpoint import CheckpointMismatchError, differing
@@ -94,7 +95,7 @@ class ZarrStore:
     def __init__(self, path: str):
         self.path = str(path)
         self.meta = os.path.join(self.path, META)
-        self._lock_file = None
+        self._lock = FileLock(os.path.join(self.meta, "lock"))
         self._group = None
         self.layout = None
 
@@ -142,17 +143,10 @@ class ZarrStore:
 
         **Raises:** `CheckpointBusyError` while a run that excludes this one holds it.
         """
-        import fcntl
-
-        handle = open(os.path.join(self.meta, "lock"), "a+")
-        try:
-            mode = fcntl.LOCK_SH if shared else fcntl.LOCK_EX
-            fcntl.flock(handle.fileno(), mode | fcntl.LOCK_NB)
-        except BlockingIOError:
-            handle.seek(0)
-            owner = handle.read().strip().splitlines()
-            handle.close()
-            who = owner[-1] if owner else "another process"
+        owner = self._lock.acquire(_stamp(), shared=shared)
+        if owner is not None:
+            lines = owner.strip().splitlines()
+            who = lines[-1] if lines else "another process"
             raise CheckpointBusyError(
                 f"store {self.path!r} is in use by {who}: "
                 + (
@@ -161,21 +155,10 @@ class ZarrStore:
                     else "workers or another run are writing it; wait for them to finish, or "
                     "run this as one of them (--worker I/N)"
                 )
-            ) from None
-        except OSError:  # a filesystem without locks: run unlocked rather than not at all
-            handle.close()
-            return
-        if not shared:
-            handle.seek(0)
-            handle.truncate()
-        handle.write(_stamp())
-        handle.flush()
-        self._lock_file = handle
+            )
 
     def close(self) -> None:
-        if self._lock_file is not None:
-            self._lock_file.close()
-            self._lock_file = None
+        self._lock.release()
 
     # ------------------------------------------------------------------ opening
 
