@@ -289,18 +289,8 @@ def _computed(grid, kernel, spec, chunk, devices, store, finished, quiet, desc) 
     mine = [i for i in range(n_chunks) if i % n_processes == process]
     todo = [i for i in mine if i not in finished]
 
-    def size(i):
-        start, stop = executor.bounds(i)
-        return stop - start
-
     # Progress counts this process's share of the grid.
-    progress = Progress(
-        sum(size(i) for i in mine), desc, quiet, initial=sum(size(i) for i in mine if i in finished)
-    )
-    try:
-        executor.run(todo, results, store, progress)
-    finally:
-        progress.close()
+    _run_chunks(executor, todo, results, store, mine, finished, desc, quiet)
     if n_processes > 1:
         _in_step(_sync, "jaxpend-sweep-done")
         for index in range(n_chunks):
@@ -310,6 +300,22 @@ def _computed(grid, kernel, spec, chunk, devices, store, finished, quiet, desc) 
         # the result and deletes the checkpoint, which must not happen under a reader.
         _in_step(_sync, "jaxpend-sweep-assembled")
     return results
+
+
+def _run_chunks(executor, todo, results, store, counted, finished, desc, quiet) -> None:
+    """`executor.run` over the chunks `todo`, under a progress bar over the points of the
+    chunks `counted`, those of the `finished` ones among them counted from the start."""
+
+    def points(indices):
+        return sum(stop - start for start, stop in map(executor.bounds, indices))
+
+    progress = Progress(
+        points(counted), desc, quiet, initial=points(i for i in counted if i in finished)
+    )
+    try:
+        executor.run(todo, results, store, progress)
+    finally:
+        progress.close()
 
 
 def _check_streamed_memory(layout, spec, quantum) -> None:
@@ -360,25 +366,11 @@ def _streamed(grid, kernel, spec, path, sweep, labels, chunk, devices, resume, w
         others = [i for i in range(layout.n_chunks) if i % shares != share and i not in finished]
         if not (resume and worker is not None):
             others = []
-
-        def size(i):
-            start, stop = executor.bounds(i)
-            return stop - start
-
-        progress = Progress(
-            sum(size(i) for i in (*mine, *others)),
-            desc,
-            quiet,
-            initial=sum(size(i) for i in mine if i in finished),
-        )
         # The others' chunks last, each only if no one has finished it meanwhile.
         todo = itertools.chain(
             (i for i in mine if i not in finished), (i for i in others if not store.done(i))
         )
-        try:
-            executor.run(todo, None, store, progress)
-        finally:
-            progress.close()
+        _run_chunks(executor, todo, None, store, (*mine, *others), finished, desc, quiet)
         if n_processes > 1:
             _in_step(_sync, "jaxpend-store-done")
     finally:
