@@ -12,15 +12,13 @@ from .._orbits.options import (
 from ._common import (
     add_option_flags,
     add_output_flags,
-    check_out,
-    check_writable,
     positive_int,
     print_json,
     with_command,
 )
-from ._continue import add_range_model_flags, add_zoom_flag, continued_range, sampled_diagram
+from ._continue import add_range_model_flags, add_zoom_flag, checked_range, sampled_diagram
 from ._failures import report_partial
-from ._orbits import model_at, require_float64_flag
+from ._orbits import model_at
 
 __all__ = ["add_parser", "run"]
 
@@ -71,12 +69,7 @@ def add_parser(subparsers, model_name):
 
 
 def run(args) -> int:
-    name, start, stop, spec = continued_range(args, "cascade", grid_allowed=1)
-    require_float64_flag(args, "cascade")
-    if args.out is not None:
-        check_out(args.out)
-    if args.plot is not None:
-        check_writable(args.plot, "--plot")
+    name, start, stop, spec = checked_range(args, "cascade", grid_allowed=1)
     model, y0 = model_at(args, spec, **{name: start})
     if spec.axes:
         return _curves(args, model, y0, name, start, stop, spec)

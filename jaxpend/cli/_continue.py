@@ -22,7 +22,14 @@ from ._common import (
 from ._failures import report_partial
 from ._orbits import model_at, require_float64_flag
 
-__all__ = ["add_parser", "run", "add_range_model_flags", "add_zoom_flag", "continued_range"]
+__all__ = [
+    "add_parser",
+    "run",
+    "add_range_model_flags",
+    "add_zoom_flag",
+    "checked_range",
+    "continued_range",
+]
 
 
 class _RangeOrValues(OrderedValues):
@@ -193,13 +200,20 @@ def sampled_diagram(model, name, start, stop, points, y0, steps):
     return result.axes[name], result.data[state_names_of(model)[0]]
 
 
-def run(args) -> int:
-    name, start, stop, spec = continued_range(args, "continue")
-    require_float64_flag(args, "continue")
+def checked_range(args, command: str, *, grid_allowed: int = 0):
+    """`continued_range`, then the checks of a command on a range before any work:
+    float64 only, and --out and --plot writable."""
+    name, start, stop, spec = continued_range(args, command, grid_allowed=grid_allowed)
+    require_float64_flag(args, command)
     if args.out is not None:
         check_out(args.out)
     if args.plot is not None:
         check_writable(args.plot, "--plot")
+    return name, start, stop, spec
+
+
+def run(args) -> int:
+    name, start, stop, spec = checked_range(args, "continue")
     from .._engine.result_files import write_result
     from .._orbits.continuation import continue_orbit
 
