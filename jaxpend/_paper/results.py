@@ -38,6 +38,7 @@ from .._analysis.section import stroboscope
 from .._analysis.tangent_lyapunov import tangent_lyapunov
 from .._analysis.two_trajectory import two_trajectory_lyapunov
 from .._core.errors import InputError
+from .._core.json_values import to_builtin
 from .._core.precision import resolve_dtype
 from .._integration.simulate import simulate
 from ..models import DampedDrivenPendulum, SpringOscillator
@@ -376,12 +377,4 @@ def tangent_comparison(results: PaperResults, *, periods=2000, transient=200):
 
 def summary_json(summary_dict: dict) -> str:
     """`summary.json`'s text."""
-    return json.dumps(summary_dict, indent=2, default=_to_builtin) + "\n"
-
-
-def _to_builtin(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+    return json.dumps(summary_dict, indent=2, default=to_builtin) + "\n"

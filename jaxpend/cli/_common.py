@@ -24,6 +24,7 @@ import numpy as np
 
 from .._core.defaults import PRECISIONS
 from .._core.errors import InputError
+from .._core.json_values import to_builtin
 from .._core.options import option_fields
 from .._engine.settings import SweepSettings
 from ..models._catalog import BUILT_IN, model_class, model_info
@@ -373,16 +374,8 @@ def _can_create(directory: str) -> bool:
 
 
 def print_json(summary: dict) -> None:
-    json.dump(summary, sys.stdout, indent=2, default=_to_builtin)
+    json.dump(summary, sys.stdout, indent=2, default=to_builtin)
     sys.stdout.write("\n")
-
-
-def _to_builtin(value):
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
 def add_force_flag(parser) -> None:
