@@ -195,8 +195,9 @@ def _run_grid(args, spec) -> int:
     elif failures:
         print(f"jaxpend lyapunov: {failures}", file=sys.stderr)
     lam, spectrum = result.lambda_max, result.data["spectrum"]
-    if args.json:
-        summary = {
+
+    def summary():
+        return {
             "method": "tangent",
             "periods": settings.periods,
             "transient": settings.transient,
@@ -208,14 +209,8 @@ def _run_grid(args, spec) -> int:
             "grid_shape": list(grid.shape),
             "failed": result.failed,
         }
-        if args.out is not None:
-            summary["out"] = args.out
-        print_json(summary)
-    elif args.out is not None:
-        print(f"wrote {args.out}: lambda_max {lam.shape} (tangent)")
-    else:
-        _print_table(grid, lam, spectrum)
-    return 0
+
+    return _report(args, summary, f"{lam.shape} (tangent)", grid, lam, spectrum)
 
 
 def _run_point(args, spec) -> int:
@@ -252,9 +247,10 @@ def _run_point(args, spec) -> int:
             arrays["spectrum"] = spectrum
         arrays.update({name: np.asarray(value) for name, value in grid.fixed.items()})
         write_result(args.out, _labelled_point(arrays, grid, args))
-    if args.json:
+
+    def summary():
         paper = args.method == "paper"
-        summary = {
+        point = {
             "method": args.method,
             "periods": None if paper else args.periods,
             "transient": None if paper else args.transient,
@@ -265,17 +261,29 @@ def _run_point(args, spec) -> int:
             "failed": failed,
         }
         if spectrum is not None:
-            summary["spectrum"] = spectrum
-            summary["spectrum_sum"] = spectrum.sum(axis=-1)
+            point["spectrum"] = spectrum
+            point["spectrum_sum"] = spectrum.sum(axis=-1)
         if paper:
-            summary["t1"] = args.t1
+            point["t1"] = args.t1
+        return point
+
+    # The table of a grid of one point.
+    table_spectrum = None if spectrum is None else spectrum[None]
+    return _report(args, summary, f"({args.method})", grid, lam.reshape(1), table_spectrum)
+
+
+def _report(args, summary, written: str, grid, lam, spectrum) -> int:
+    """The outcome on stdout: with --json the dict `summary()` (naming --out), else with
+    --out the line saying what it holds (`written`), else the table of lam and spectrum."""
+    if args.json:
+        outcome = summary()
         if args.out is not None:
-            summary["out"] = args.out
-        print_json(summary)
+            outcome["out"] = args.out
+        print_json(outcome)
     elif args.out is not None:
-        print(f"wrote {args.out}: lambda_max ({args.method})")
+        print(f"wrote {args.out}: lambda_max {written}")
     else:
-        _print_table(grid, lam.reshape(1), None if spectrum is None else spectrum[None])
+        _print_table(grid, lam, spectrum)
     return 0
 
 
