@@ -130,20 +130,21 @@ class Attractors:
     def fractions(self) -> dict:
         """{label: share}: every attractor's, and 0 (unsettled) and -1 (diverged) where
         any member is (Attractors.jl's `basins_fractions` convention)."""
-        out = {a.id: a.fraction for a in self.attractors}
-        if self.unsettled:
-            out[UNSETTLED] = self.unsettled
-        if self.diverged:
-            out[DIVERGED] = self.diverged
-        return out
+        return self._by_label("fraction", self.unsettled, self.diverged)
 
     @property
     def fraction_errors(self) -> dict:
-        out = {a.id: a.fraction_error for a in self.attractors}
+        """{label: binomial standard error} of `fractions`, on the same labels."""
+        return self._by_label("fraction_error", self.unsettled_error, self.diverged_error)
+
+    def _by_label(self, field: str, unsettled, diverged) -> dict:
+        """Every attractor's `field`, then `unsettled` and `diverged` under 0 and -1 where
+        any member is: the labels of `fractions`, in its order."""
+        out = {a.id: getattr(a, field) for a in self.attractors}
         if self.unsettled:
-            out[UNSETTLED] = self.unsettled_error
+            out[UNSETTLED] = unsettled
         if self.diverged:
-            out[DIVERGED] = self.diverged_error
+            out[DIVERGED] = diverged
         return out
 
     def __len__(self) -> int:
