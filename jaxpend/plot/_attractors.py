@@ -4,7 +4,7 @@ parameter with each attractor's properties under them."""
 import numpy as np
 
 from .._core.errors import InputError
-from ._common import PALETTE, edges, pyplot
+from ._common import PALETTE, edges, initial_state_plane, pyplot
 from ._orbit_diagram import AXIS_LABELS
 
 __all__ = ["plot_attractor_basins", "plot_attractor_samples", "plot_fractions", "PALETTE"]
@@ -34,13 +34,7 @@ def _grid(result):
             "plot_attractor_basins needs a grid over two initial-state components, got "
             f"{result.kind} initial states with axes {list(result.axes) or 'none'}"
         )
-    names = list(result.axes)
-    order = [f"{n}0" for n in result.state_names if f"{n}0" in names]
-    labels = np.asarray(result.labels)
-    if names != order:
-        labels = labels.T
-    x_name, y_name = order
-    return x_name, y_name, result.axes[x_name], result.axes[y_name], labels
+    return initial_state_plane(result.axes, result.state_names, result.labels)
 
 
 def _same_colours(result, other):

@@ -1,9 +1,9 @@
-"""What every figure module shares: a headless pyplot, cell edges for maps and the
-categorical palette."""
+"""What every figure module shares: a headless pyplot, cell edges for maps, the plane of
+a grid of initial states and the categorical palette."""
 
 import numpy as np
 
-__all__ = ["pyplot", "edges", "PALETTE"]
+__all__ = ["pyplot", "edges", "initial_state_plane", "PALETTE"]
 
 # seaborn's "deep" palette: one colour per category (attractor, period), in this order in
 # every figure, so that the first attractor has the same colour in each.
@@ -38,3 +38,16 @@ def edges(values):
         return np.array([values[0] - 0.5, values[0] + 0.5])
     middle = 0.5 * (values[1:] + values[:-1])
     return np.concatenate([[2 * values[0] - middle[0]], middle, [2 * values[-1] - middle[-1]]])
+
+
+def initial_state_plane(axes: dict, state_names, labels):
+    """(x name, y name, x values, y values, labels (len x, len y)) of labels on a grid of
+    two initial-state components (`axes`, named `theta0`, `v0`, ...), the state's first
+    component horizontal whatever the order the axes were given in."""
+    names = list(axes)
+    order = [f"{n}0" for n in state_names if f"{n}0" in names]
+    labels = np.asarray(labels)
+    if names != order:
+        labels = labels.T
+    x_name, y_name = order
+    return x_name, y_name, axes[x_name], axes[y_name], labels

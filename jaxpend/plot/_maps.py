@@ -3,7 +3,7 @@
 import numpy as np
 
 from .._core.errors import InputError
-from ._common import PALETTE, edges, pyplot
+from ._common import PALETTE, edges, initial_state_plane, pyplot
 from ._orbit_diagram import AXIS_LABELS
 
 __all__ = ["plot_period_map", "plot_basins"]
@@ -93,13 +93,9 @@ def plot_basins(result, path: str, *, max_labels: int = 9) -> None:
     smaller ones grouped), black where none was found."""
     plt = pyplot()
     orbits = result.orbits
-    names = list(orbits.axes)
-    order = [f"{n}0" for n in orbits.state_names if f"{n}0" in names]
-    labels = np.asarray(result.labels)
-    if names != order:
-        labels = labels.T
-    x_name, y_name = order
-    x_values, y_values = orbits.axes[x_name], orbits.axes[y_name]
+    x_name, y_name, x_values, y_values, labels = initial_state_plane(
+        orbits.axes, orbits.state_names, result.labels
+    )
     k = len(result.attractor_period)
     shown = min(k, max_labels)
     codes = np.where(labels > shown, shown + 1, labels)
