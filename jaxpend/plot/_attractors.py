@@ -4,23 +4,11 @@ parameter with each attractor's properties under them."""
 import numpy as np
 
 from .._core.errors import InputError
-from ._common import edges, pyplot
+from ._common import PALETTE, edges, initial_state_plane, pyplot
 from ._orbit_diagram import AXIS_LABELS
 
 __all__ = ["plot_attractor_basins", "plot_attractor_samples", "plot_fractions", "PALETTE"]
 
-PALETTE = (
-    "#4c72b0",
-    "#dd8452",
-    "#55a868",
-    "#c44e52",
-    "#8172b3",
-    "#937860",
-    "#da8bc3",
-    "#ccb974",
-    "#64b5cd",
-    "#8c8c8c",
-)
 _UNSETTLED, _DIVERGED = "#d9d9d9", "#202020"
 
 
@@ -46,13 +34,7 @@ def _grid(result):
             "plot_attractor_basins needs a grid over two initial-state components, got "
             f"{result.kind} initial states with axes {list(result.axes) or 'none'}"
         )
-    names = list(result.axes)
-    order = [f"{n}0" for n in result.state_names if f"{n}0" in names]
-    labels = np.asarray(result.labels)
-    if names != order:
-        labels = labels.T
-    x_name, y_name = order
-    return x_name, y_name, result.axes[x_name], result.axes[y_name], labels
+    return initial_state_plane(result.axes, result.state_names, result.labels)
 
 
 def _same_colours(result, other):
