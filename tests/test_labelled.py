@@ -55,7 +55,7 @@ def test_sweep_round_trips_with_its_grid_and_attributes(orbit_diagram, tmp_path)
 
 
 @needs_extra
-def test_maps_and_basinsround_trip_every_format(tmp_path):
+def test_maps_and_basins_round_trip(tmp_path):
     lyap = jaxpend.lyapunov_map(
         A=np.linspace(1.3, 1.5, 4),
         omega=np.linspace(0.6, 0.7, 4),
@@ -74,7 +74,7 @@ def test_maps_and_basinsround_trip_every_format(tmp_path):
 
 
 @needs_extra
-def test_trajectories_and_spectraround_trip_every_format(tmp_path):
+def test_trajectories_and_spectra_round_trip(tmp_path):
     # Made by hand, as `simulate` and `tangent_lyapunov` make them (their programs are
     # tested elsewhere; the labels are what is tested here).
     from jaxpend._analysis.tangent_lyapunov import LyapunovSpectrum
@@ -124,7 +124,7 @@ def _provenance():
 
 
 @needs_extra
-def test_orbit_resultsround_trip_every_format(tmp_path):
+def test_orbit_results_round_trip(tmp_path):
     # Made by hand, as `find_orbits`, `continue_orbit`, `cascade` and `doubling_curves`
     # make them (each takes minutes of compiling on 2 cores; tests/test_orbits.py runs
     # them).
