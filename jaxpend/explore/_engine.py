@@ -2,10 +2,12 @@
 
 Every computation the page asks for goes through these functions, which call the same
 public functions as the command line (`jaxpend.bifurcation`, `jaxpend.period_map`,
-`jaxpend.stroboscope`, `jaxpend.simulate`, `jaxpend.tangent_lyapunov`, and the
-sweeps' own period test, the core of `jaxpend.detect_period`). The rest of the
-explorer sees only numpy arrays keyed as in the CLI's npz files, so a change of the
-library's signatures is a change here alone.
+`jaxpend.stroboscope`, `jaxpend.simulate`, `jaxpend.tangent_lyapunov`,
+`jaxpend.find_attractors`, `jaxpend.global_continuation`, and the sweeps' own period
+test, the core of `jaxpend.detect_period`). The rest of the explorer sees only numpy
+arrays keyed as in the CLI's npz files (and the attractor views the library's
+`Attractors` and `Continuation`), so a change of the library's signatures is a change
+here alone.
 """
 
 import functools
@@ -27,6 +29,8 @@ __all__ = [
     "orbit_chunk",
     "map_chunk",
     "point_orbit",
+    "attractor_basins",
+    "attractor_fractions",
 ]
 
 
@@ -186,6 +190,69 @@ def point_orbit(
         "spectrum": np.asarray(spectrum.exponents).reshape(-1),
         "drive_period": drive,
     }
+
+
+def attractor_basins(
+    model_name: str,
+    axis_x: str,
+    values_x: np.ndarray,
+    axis_y: str,
+    values_y: np.ndarray,
+    fixed: dict,
+    *,
+    max_periods: int,
+):
+    """The attractors reached from the grid `axis_x` x `axis_y` of initial states (one
+    library call): a `jaxpend.Attractors`, labels of shape (len(values_x), len(values_y)).
+    `fixed`: every other field and initial-state value of the model."""
+    fields, states = _fields_and_states(model_name, fixed)
+    return jaxpend.find_attractors(
+        MODELS[model_name](**fields),
+        max_periods=max_periods,
+        quiet=True,
+        **{axis_x: values_x, axis_y: values_y},
+        **states,
+    )
+
+
+def attractor_fractions(
+    model_name: str,
+    axis: str,
+    values: np.ndarray,
+    box: dict,
+    fixed: dict,
+    *,
+    samples: int,
+    seed: int,
+    threshold: float,
+    max_periods: int,
+):
+    """The attractors' basin fractions over `axis` at `values` (one library call), from
+    `samples` random initial states in `box` {initial-state name: (lo, hi)}: a
+    `jaxpend.Continuation`."""
+    fields, states = _fields_and_states(model_name, fixed)
+    return jaxpend.global_continuation(
+        MODELS[model_name](**fields),
+        samples=samples,
+        seed=seed,
+        threshold=threshold,
+        max_periods=max_periods,
+        quiet=True,
+        **{axis: values},
+        **{name: tuple(bounds) for name, bounds in box.items()},
+        **states,
+    )
+
+
+def _fields_and_states(model_name: str, values: dict) -> tuple[dict, dict]:
+    """Model fields and initial-state components (by name) from one dict of names."""
+    cls = MODELS[model_name]
+    fields = set(parameter_names(cls()))
+    state = set(initial_state_names(cls()))
+    return (
+        {k: v for k, v in values.items() if k in fields},
+        {k: v for k, v in values.items() if k in state},
+    )
 
 
 def finite_or_none(array) -> list:

@@ -7,6 +7,8 @@ Routes (all GET; nothing a request sends is written anywhere or run):
 - `/api/models`: every model's fields, initial state and defaults, and the limits.
 - `/api/orbit?...`, `/api/map?...`: a window (see `_requests.py` for the query), as
   JSON. A window superseded by a newer one answers 409.
+- `/api/basins?...`, `/api/fractions?...`: the attractor views (see `_attractors.py`):
+  the initial-state plane labelled by attractor, and basin fractions over a parameter.
 - `/api/point?...`: a clicked point's section, portrait, time series, spectrum, period.
 - `/api/progress`: the running window's chunks done.
 - `/api/download.npz?view=orbit|map&...`: the window's arrays with the CLI's keys,
@@ -31,7 +33,7 @@ from urllib.parse import urlsplit
 import numpy as np
 
 from .._core.errors import InputError
-from . import _engine, _requests
+from . import _attractors, _engine, _requests
 from ._service import Service, Superseded, npz_bytes
 
 __all__ = ["make_server", "serve", "STATIC"]
@@ -212,6 +214,8 @@ class _Handler(http.server.BaseHTTPRequestHandler):
             "/api/orbit": self._orbit,
             "/api/map": self._map,
             "/api/point": self._point,
+            "/api/basins": self._basins,
+            "/api/fractions": self._fractions,
             "/api/progress": self._progress,
             "/api/download.npz": self._download,
             "/api/download.nc": self._download_netcdf,
@@ -236,8 +240,15 @@ class _Handler(http.server.BaseHTTPRequestHandler):
                     "samples": 2,
                     "resolution": 2,
                     "bins": _requests.MAX_BINS,
+                    "attractors": _attractors.LIMITS,
                 },
-                "defaults": _requests.DEFAULT_VIEWS,
+                "defaults": {
+                    name: {
+                        **_requests.DEFAULT_VIEWS.get(name, {}),
+                        **_attractors.DEFAULT_ATTRACTOR_VIEWS.get(name, {}),
+                    }
+                    for name in _engine.catalog()
+                },
                 "chunks": {"orbit": self.service.orbit_chunk, "map": self.service.map_chunk},
                 "formats": download_formats(),
             },
@@ -259,6 +270,24 @@ class _Handler(http.server.BaseHTTPRequestHandler):
 
     def _point(self, query):
         return self._computed("point", query, self.service.point, _json_point)
+
+    def _attractor_view(self, kind, query, compute, to_json):
+        """Parse an attractor view's request, run it as one library call (`Service.whole`)
+        and answer its JSON with the seconds taken."""
+        request = _attractors.parse_attractors(kind, query)
+        start = time.perf_counter()
+        result = self.service.whole(kind, request, compute, total=request.members)
+        out = to_json(request, result)
+        out["seconds"] = time.perf_counter() - start
+        return self._json(200, out)
+
+    def _basins(self, query):
+        return self._attractor_view("basins", query, _attractors.basins, _attractors.basins_json)
+
+    def _fractions(self, query):
+        return self._attractor_view(
+            "fractions", query, _attractors.fractions, _attractors.fractions_json
+        )
 
     def _progress(self, query):
         return self._json(200, self.service.progress())

@@ -7,6 +7,11 @@ request increments, so a newer zoom cancels the running one after at most one ch
 with copies of the window's last value and trimmed after, so a second window of the same
 resolution (and transient, samples) runs on the programs the first one compiled. A click
 on a point is not a view: it waits for the chunk in progress, never cancels it.
+
+An attractor view (basins, fractions: `_attractors.py`) is one library call, not
+chunks: it supersedes the running window when it is asked for, waits for the chunk in
+progress, and is itself superseded only before it starts or once it ends (its result
+is remembered then, so the page's retry of a superseded request is answered at once).
 """
 
 import io
@@ -156,6 +161,25 @@ class Service:
             return _engine.point_orbit(
                 request.model, request.values, transient=request.transient, samples=request.samples
             )
+
+    def whole(self, view: str, request, compute, *, total: int):
+        """An attractor view: `compute(request)` as one library call (module docstring);
+        a result remembered for the same request is returned without computing.
+
+        **Raises:** `Superseded` when a newer view was asked for before it started or
+        while it ran (its result is remembered all the same).
+        """
+        generation = self._begin(view, total)
+        try:
+            with self._state:
+                result = self._results.get(request.key())
+            if result is None:
+                result = self._call(generation, compute, request)
+                self._remember(request.key(), result)
+            self._step(generation, total)
+        finally:
+            self._end(generation)
+        return result
 
     def warm_up(self, model: str, values: dict, *, transient: int, samples: int) -> None:
         """Compile the click's programs for these settings (run in the background by
