@@ -67,7 +67,7 @@ DEFAULT_ATTRACTOR_VIEWS = {
     "pendulum": {
         "basins": {"fixed": {"A": 1.35}, "box": {"theta0": (-3.14159, 3.14159), "v0": (-3, 3)}},
         "fractions": {
-            "axis": ("A", 1.0, 1.4),
+            "axis": ("A", 1.3, 1.45),
             "box": {"theta0": (-3.14159, 3.14159), "v0": (-3, 3)},
             "threshold": 0.3,
         },

@@ -4,7 +4,9 @@
 "use strict";
 
 const $ = (id) => document.getElementById(id);
+const VIEWS = ["orbit", "map", "basins", "fractions"];
 const explore = {
+  formats: [], basinColours: null,
   models: null, defaults: null, query: null, result: null, point: null,
   busy: false, seq: 0, shownSeq: 0, pointSeq: 0, error: "", controller: null,
 };
@@ -30,6 +32,7 @@ function defaultQuery(model, view) {
     return v !== 0 ? [0.5 * v, 1.5 * v] : [-1, 1];
   };
   const q = { view, model, transient: String(d.transient || 300), samples: "200" };
+  if (view === "basins" || view === "fractions") return defaultAttractorQuery(model, view);
   if (view === "orbit") {
     const x = d.orbit ? d.orbit[0] : all[0];
     const [lo, hi] = d.orbit ? [d.orbit[1], d.orbit[2]] : around(x);
@@ -42,6 +45,42 @@ function defaultQuery(model, view) {
                        observable: "period", lyapunov: "0" });
   }
   return q;
+}
+
+// The attractor views' first windows: the server's defaults (fixed fields, box, axis),
+// else the whole circle for an angle and [-2, 2] otherwise.
+function defaultAttractorQuery(model, view) {
+  const e = entry(model);
+  const d = (explore.defaults[model] || {})[view] || {};
+  const states = Object.keys(e.initial_state);
+  const box = (name) => {
+    if (d.box && d.box[name]) return d.box[name].map(String);
+    return e.angles.includes(name.replace(/0$/, "")) ? ["-3.14159", "3.14159"] : ["-2", "2"];
+  };
+  const q = { view, model, max_periods: "2000" };
+  for (const [k, v] of Object.entries(d.fixed || {})) q[k] = String(v);
+  if (view === "basins") {
+    const [x, y] = [states[0], states[1] || states[0]];
+    const [x0, x1] = box(x), [y0, y1] = box(y);
+    Object.assign(q, { x, xmin: x0, xmax: x1, nx: "64", y, ymin: y0, ymax: y1, ny: "64" });
+  } else {
+    const params = Object.keys(e.parameters);
+    const axis = d.axis || [params[0], ...(v => (v ? [0.5 * v, 1.5 * v] : [-1, 1]))(e.parameters[params[0]])];
+    Object.assign(q, { x: axis[0], xmin: String(axis[1]), xmax: String(axis[2]), nx: "12",
+                       samples: "200", seed: "0", threshold: String(d.threshold ?? "inf") });
+    for (const name of states) [q[name + "min"], q[name + "max"]] = box(name);
+    delete q[axis[0]];
+  }
+  return q;
+}
+
+// The names the panel disables as "(axis)" or "(box)" in view q.
+function axesOf(q) {
+  if (q.view === "orbit") return [q.x];
+  if (q.view === "fractions") {
+    return [q.x, ...Object.keys(entry(q.model).initial_state).filter((s) => (q[s + "min"] ?? "") !== "")];
+  }
+  return [q.x, q.y];
 }
 
 function queryString(q) {
@@ -64,12 +103,17 @@ function fillSelect(select, options, value) {
 function showQuery(q) {
   const model = q.model;
   document.body.className = q.view;
-  $("view-orbit").checked = q.view === "orbit";
-  $("view-map").checked = q.view === "map";
+  for (const view of VIEWS) $("view-" + view).checked = q.view === view;
+  document.querySelectorAll("[data-views]").forEach((el) => {
+    el.hidden = !el.dataset.views.split(" ").includes(q.view) ||
+      (el.id === "download-nc" && !explore.formats.includes("nc"));
+  });
   $("model").value = model;
   const all = names(model);
-  fillSelect($("x"), all, q.x);
-  fillSelect($("y"), all, q.y);
+  const states = Object.keys(entry(model).initial_state);
+  const xNames = { basins: states, fractions: Object.keys(entry(model).parameters) }[q.view] || all;
+  fillSelect($("x"), xNames, q.x);
+  fillSelect($("y"), q.view === "basins" ? states : all, q.y);
   fillSelect($("component"), entry(model).state_names, q.component);
   $("xmin").value = q.xmin || ""; $("xmax").value = q.xmax || ""; $("nx").value = q.nx || "";
   $("transient").value = q.transient || ""; $("samples").value = q.samples || "";
@@ -80,9 +124,30 @@ function showQuery(q) {
     $("ymin-map").value = q.ymin || ""; $("ymax-map").value = q.ymax || "";
     $("ny").value = q.ny || ""; $("observable").value = q.observable || "period";
   }
+  if (q.view === "basins" || q.view === "fractions") {
+    $("max_periods").value = q.max_periods || "";
+    $("att-samples").value = q.samples || ""; $("seed").value = q.seed || "";
+    $("threshold").value = q.threshold || "";
+    $("transient").value = ""; $("samples").value = "";
+  }
+  const boxes = $("box");
+  boxes.querySelectorAll(".axis").forEach((el) => el.remove());
+  for (const name of states) {
+    const row = document.createElement("div");
+    row.className = "axis";
+    row.textContent = name + " ";
+    for (const end of ["min", "max"]) {
+      const input = document.createElement("input");
+      input.type = "text"; input.inputMode = "decimal"; input.id = `box-${name}${end}`;
+      input.setAttribute("aria-label", `${name} ${end}`);
+      input.value = q[name + end] || "";
+      row.appendChild(input);
+    }
+    boxes.appendChild(row);
+  }
   const box = $("fields");
   box.querySelectorAll(".field").forEach((el) => el.remove());
-  const axes = q.view === "orbit" ? [q.x] : [q.x, q.y];
+  const axes = axesOf(q);
   for (const name of all) {
     const label = document.createElement("label");
     label.className = "field";
@@ -92,7 +157,10 @@ function showQuery(q) {
     const input = document.createElement("input");
     input.type = "text"; input.inputMode = "decimal"; input.id = "field-" + name;
     input.dataset.name = name;
-    if (axes.includes(name)) { input.value = "(axis)"; input.disabled = true; }
+    if (axes.includes(name)) {
+      input.value = q.view === "fractions" && name !== q.x ? "(box)" : "(axis)";
+      input.disabled = true;
+    }
     else input.value = name in q ? q[name] : String(defaultValue(model, name));
     label.appendChild(input);
     box.appendChild(label);
@@ -101,12 +169,26 @@ function showQuery(q) {
 
 // Read the panel back into a query (text is sent as typed: the server checks it).
 function readPanel() {
-  const view = $("view-map").checked ? "map" : "orbit";
+  const view = VIEWS.find((v) => $("view-" + v).checked) || "orbit";
   const model = $("model").value;
   const q = { view, model, x: $("x").value, xmin: $("xmin").value.trim(),
-              xmax: $("xmax").value.trim(), nx: $("nx").value.trim(),
-              transient: $("transient").value.trim(), samples: $("samples").value.trim() };
-  if (view === "orbit") {
+              xmax: $("xmax").value.trim(), nx: $("nx").value.trim() };
+  if (view === "orbit" || view === "map") {
+    Object.assign(q, { transient: $("transient").value.trim(), samples: $("samples").value.trim() });
+  } else {
+    q.max_periods = $("max_periods").value.trim();
+  }
+  if (view === "basins") {
+    Object.assign(q, { y: $("y").value, ymin: $("ymin-map").value.trim(),
+                       ymax: $("ymax-map").value.trim(), ny: $("ny").value.trim() });
+  } else if (view === "fractions") {
+    Object.assign(q, { samples: $("att-samples").value.trim(), seed: $("seed").value.trim(),
+                       threshold: $("threshold").value.trim() });
+    for (const name of Object.keys(entry(model).initial_state)) {
+      q[name + "min"] = $(`box-${name}min`).value.trim();
+      q[name + "max"] = $(`box-${name}max`).value.trim();
+    }
+  } else if (view === "orbit") {
     Object.assign(q, { component: $("component").value, ymin: $("ymin").value.trim(),
                        ymax: $("ymax").value.trim(), bins: $("bins").value.trim(),
                        lyapunov: $("lyapunov").checked ? "1" : "0" });
@@ -116,7 +198,7 @@ function readPanel() {
                        ymax: $("ymax-map").value.trim(), ny: $("ny").value.trim(), observable,
                        lyapunov: observable === "lambda_max" ? "1" : "0" });
   }
-  const axes = view === "orbit" ? [q.x] : [q.x, q.y];
+  const axes = axesOf(q);
   document.querySelectorAll("#fields input").forEach((input) => {
     const name = input.dataset.name;
     if (!axes.includes(name) && String(defaultValue(model, name)) !== input.value.trim())
@@ -151,7 +233,10 @@ async function pollProgress(seq) {
       const p = await (await fetch("/api/progress")).json();
       if (explore.seq === seq && explore.busy && p.total) {
         $("progress").max = p.total; $("progress").value = p.done;
-        $("status-text").textContent = `computing ${p.done} / ${p.total} points`;
+        // An attractor view is one library call: no count of points done until it ends.
+        $("status-text").textContent = p.view === "basins" || p.view === "fractions"
+          ? `searching from ${p.total} initial states (one run)`
+          : `computing ${p.done} / ${p.total} points`;
       }
     } catch (e) { /* the next poll tries again */ }
     await new Promise((r) => setTimeout(r, 150));
@@ -192,8 +277,12 @@ async function load(q, { push = true, retries = 3 } = {}) {
   }
   if (!response.ok) { setMessage(body.error || `HTTP ${response.status}`); return; }
   explore.result = body;
-  $("status-text").textContent = `${body.x.length}${body.y && q.view === "map" ? " x " + body.y.length : ""} points in ${body.seconds.toFixed(2)} s`;
-  await (q.view === "orbit" ? drawOrbit(q, body) : drawMap(q, body));
+  const size = { map: () => `${body.x.length} x ${body.y.length} points`,
+                 basins: () => `${body.x.length} x ${body.y.length} initial states`,
+                 fractions: () => `${body.x.length} values x ${body.samples} initial states` };
+  $("status-text").textContent = `${(size[q.view] || (() => `${body.x.length} points`))()} in ${body.seconds.toFixed(2)} s`;
+  $("legend").hidden = q.view !== "basins";
+  await DRAW[q.view](q, body);
   if (seq !== explore.seq) return;
   // Only a window that was shown enters the history (a superseded zoom does not).
   const url = "?" + queryString(q);
@@ -282,6 +371,174 @@ function drawMap(q, r) {
   return Plotly.react("plot", [trace], layout, plotConfig).then(bindPlot);
 }
 
+// ---------------------------------------------------------------- attractor views
+
+// jaxpend.plot's palette (jaxpend/plot/_attractors.py): attractor k in colour k - 1, the
+// unsettled light grey, the diverged near black, in the page and the figures alike.
+const PALETTE = ["#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860", "#da8bc3",
+  "#ccb974", "#64b5cd", "#8c8c8c"];
+const UNSETTLED = "#d9d9d9", DIVERGED = "#202020";
+const colourOf = (k) => PALETTE[k % PALETTE.length];
+
+function attractorName(a) {
+  const what = a.kind === "periodic"
+    ? `P${a.period}${a.winding ? `, winding ${a.winding > 0 ? "+" : ""}${a.winding}` : ""}`
+    : a.kind;
+  return `${a.id}: ${what}`;
+}
+const percent = (f) => (100 * f).toFixed(1);
+
+// Distance between two attractors' section points (Hausdorff, angles modulo 2 pi), as
+// jaxpend.plot matches a zoom's attractors to the first window's.
+function hausdorff(a, b, angles) {
+  const d = (p, q) => Math.hypot(...p.map((x, c) => {
+    let t = Math.abs(x - q[c]);
+    if (angles.includes(c)) t = Math.min(t % (2 * Math.PI), 2 * Math.PI - (t % (2 * Math.PI)));
+    return t;
+  }));
+  const one = (u, v) => Math.max(...u.map((p) => Math.min(...v.map((q) => d(p, q)))));
+  return Math.max(one(a, b), one(b, a));
+}
+
+// Colour slots of a basins result: each attractor keeps the colour of the same attractor
+// in the previous basins window of the same model and fields (same kind, period and
+// winding, section points within 5 %), so that a zoom does not repaint the basins; the
+// others take the free slots in order.
+function basinSlots(q, r) {
+  const key = JSON.stringify([q.model, Object.entries(q).filter(([k]) =>
+    !["view", "x", "xmin", "xmax", "nx", "y", "ymin", "ymax", "ny"].includes(k)).sort()]);
+  const known = explore.basinColours && explore.basinColours.key === key ? explore.basinColours.refs : [];
+  const angles = r.angles.map((name) => r.state_names.indexOf(name));
+  const used = new Set(), slots = {};
+  for (const a of r.attractors) {
+    let best = null, distance = Infinity;
+    for (const b of known) {
+      if (used.has(b.slot) || b.kind !== a.kind || b.period !== a.period || b.winding !== a.winding) continue;
+      const scale = 0.05 * (1 + Math.max(...a.points.flat().map(Math.abs)));
+      const h = hausdorff(a.points, b.points, angles);
+      if (h < scale && h < distance) { best = b; distance = h; }
+    }
+    if (best) { slots[a.id] = best.slot; used.add(best.slot); }
+  }
+  // New attractors skip every known slot, this window's or not.
+  const taken = new Set([...used, ...known.map((b) => b.slot)]);
+  let next = 0;
+  for (const a of r.attractors) {
+    if (a.id in slots) continue;
+    while (taken.has(next)) next++;
+    slots[a.id] = next; taken.add(next);
+  }
+  const refs = r.attractors.map((a) => ({ kind: a.kind, period: a.period, winding: a.winding,
+                                          points: a.points, slot: slots[a.id] }));
+  // Attractors not in this window stay known (a zoom back out finds them again).
+  for (const b of known) if (!refs.some((c) => c.slot === b.slot)) refs.push(b);
+  explore.basinColours = { key, refs };
+  return slots;
+}
+
+function drawBasins(q, r) {
+  const slots = basinSlots(q, r);
+  const n = Math.max(1, ...Object.values(slots).map((s) => s + 1));
+  // Codes: 0 diverged, 1 unsettled, 2 + slot an attractor; one colour per code.
+  const colours = [DIVERGED, UNSETTLED, ...[...Array(n).keys()].map(colourOf)];
+  const code = (label) => (label < 0 ? 0 : label === 0 ? 1 : 2 + slots[label]);
+  const m = colours.length;
+  const byId = Object.fromEntries(r.attractors.map((a) => [a.id, a]));
+  const nameOf = (label) => (label < 0 ? "diverged" : label === 0 ? "unsettled" : attractorName(byId[label]));
+  const traces = [{
+    type: "heatmap", x: r.x, y: r.y, z: r.labels.map((row) => row.map(code)),
+    zmin: -0.5, zmax: m - 0.5, showscale: false,
+    colorscale: colours.flatMap((c, i) => [[i / m, c], [(i + 1) / m, c]]),
+    customdata: r.labels.map((row) => row.map(nameOf)),
+    hovertemplate: `${r.axis_x} = %{x}<br>${r.axis_y} = %{y}<br>%{customdata}<extra></extra>`,
+  }];
+  // Each attractor's section points, where the plane's axes are two state components.
+  const [cx, cy] = [r.axis_x, r.axis_y].map((a) => r.state_names.indexOf(a.replace(/0$/, "")));
+  if (cx >= 0 && cy >= 0) {
+    for (const a of r.attractors) {
+      traces.push({ type: "scatter", mode: "markers", x: a.points.map((p) => p[cx]),
+                    y: a.points.map((p) => p[cy]), hoverinfo: "skip",
+                    marker: { size: 7, color: colourOf(slots[a.id]), line: { width: 1.5, color: "#fff" } } });
+    }
+  }
+  const legend = $("legend");
+  legend.innerHTML = "";
+  const item = (colour, text) => {
+    const row = document.createElement("div");
+    row.className = "item";
+    const swatch = document.createElement("span");
+    swatch.className = "swatch"; swatch.style.background = colour;
+    row.append(swatch, document.createTextNode(text));
+    legend.appendChild(row);
+  };
+  for (const a of r.attractors) {
+    item(colourOf(slots[a.id]), `${attractorName(a)}: ${percent(a.fraction)} ± ${percent(a.fraction_error)} %`);
+  }
+  item(UNSETTLED, `unsettled: ${percent(r.unsettled)} %`);
+  item(DIVERGED, `diverged: ${percent(r.diverged)} %`);
+  const note = document.createElement("div");
+  note.className = "note";
+  note.textContent = `shares of ${r.members} grid points (nominal errors)` +
+    (r.warnings.length ? `; ${r.warnings.join("; ")}` : "");
+  legend.appendChild(note);
+  const layout = {
+    margin: { l: 60, r: 10, t: 30, b: 45 }, dragmode: "zoom", showlegend: false,
+    title: { text: `${q.model}: basins of the attractors found (max ${q.max_periods || 2000} periods)`, font: { size: 13 } },
+    xaxis: { title: { text: r.axis_x }, range: [r.x[0], r.x[r.x.length - 1]] },
+    yaxis: { title: { text: r.axis_y }, range: [r.y[0], r.y[r.y.length - 1]] },
+  };
+  return Plotly.react("plot", traces, layout, plotConfig).then(bindPlot);
+}
+
+function drawFractions(q, r) {
+  const column = (rows, k) => rows.map((row) => row[k]);
+  const traces = r.attractor_ids.map((id, k) => {
+    const periods = r.periods[id].length ? `, P${r.periods[id].join("/P")}` : "";
+    return {
+      type: "scatter", mode: "lines", x: r.x, y: column(r.fractions, k), stackgroup: "shares",
+      name: `${id}: ${r.kinds[id].join("/")}${r.kinds[id].includes("periodic") ? periods : ""}`,
+      line: { width: 0.5, color: colourOf(id - 1) }, fillcolor: colourOf(id - 1),
+      customdata: column(r.fraction_errors, k),
+      hovertemplate: `${r.axis} = %{x}<br>attractor ${id}: %{y:.3f} ± %{customdata:.3f}<extra></extra>`,
+    };
+  });
+  for (const [name, values, colour] of [["unsettled", r.unsettled, UNSETTLED], ["diverged", r.diverged, DIVERGED]]) {
+    if (values.some((v) => v > 0)) {
+      traces.push({ type: "scatter", mode: "lines", x: r.x, y: values, stackgroup: "shares", name,
+                    line: { width: 0.5, color: colour }, fillcolor: colour,
+                    hovertemplate: `${r.axis} = %{x}<br>${name}: %{y:.3f}<extra></extra>` });
+    }
+  }
+  // Events (births, deaths, merges, splits) as dotted lines, and a marker on top of each
+  // line whose hover names them (labels would overlap where events crowd).
+  const at = new Map();
+  for (const e of r.events) {
+    const text = `${e.kind} of ${e.id}${"into" in e ? " into " + e.into : ""}${"from" in e ? " from " + e.from : ""}`;
+    at.set(e[r.axis], [...(at.get(e[r.axis]) || []), text]);
+  }
+  const shapes = [...at.keys()].map((x) => ({ type: "line", xref: "x", yref: "paper", x0: x, x1: x,
+                                              y0: 0, y1: 1, line: { color: "#000", width: 1, dash: "dot" } }));
+  if (at.size) {
+    traces.push({ type: "scatter", mode: "markers", x: [...at.keys()], y: [...at.keys()].map(() => 1),
+                  cliponaxis: false, name: "events", showlegend: false,
+                  marker: { symbol: "triangle-down", size: 9, color: "#000" },
+                  text: [...at.values()].map((t) => t.join("<br>")),
+                  hovertemplate: `${r.axis} = %{x}<br>%{text}<extra></extra>` });
+  }
+  const layout = {
+    margin: { l: 60, r: 10, t: 40, b: 45 }, dragmode: "zoom", showlegend: true,
+    legend: { orientation: "v", x: 1, xanchor: "right", y: 1, bgcolor: "rgba(255,255,255,0.85)" },
+    title: { text: `${q.model}: basin fractions, ${r.samples} random initial states per value` +
+      (r.threshold === null ? "" : `, threshold ${r.threshold}`), font: { size: 13 } },
+    xaxis: { title: { text: r.axis }, range: [r.x[0], r.x[r.x.length - 1]] },
+    yaxis: { title: { text: "fraction of the box" }, range: [0, 1], fixedrange: true },
+    shapes,
+  };
+  return Plotly.react("plot", traces, layout, plotConfig).then(bindPlot);
+}
+
+const DRAW = { orbit: drawOrbit, map: drawMap, basins: drawBasins, fractions: drawFractions };
+
 function bindPlot(gd) {
   if (gd._exploreBound) return;
   gd._exploreBound = true;
@@ -307,7 +564,8 @@ function fmt(v) { return String(Number(Number(v).toPrecision(8))); }
 function zoom(x0, x1, y0, y1) {
   const q = { ...explore.query };
   q.xmin = fmt(Math.min(x0, x1)); q.xmax = fmt(Math.max(x0, x1));
-  if (y0 !== undefined && y1 !== undefined) {
+  // The fractions view's y is the share (0..1): its zoom is the parameter's alone.
+  if (y0 !== undefined && y1 !== undefined && q.view !== "fractions") {
     q.ymin = fmt(Math.min(y0, y1)); q.ymax = fmt(Math.max(y0, y1));
   }
   return load(q);
@@ -324,12 +582,12 @@ async function click(x, y) {
     if (!input.disabled) values[input.dataset.name] = input.value.trim();
   });
   values[q.x] = fmt(x);
-  if (q.view === "map") values[q.y] = fmt(y);
+  if (q.view === "map" || q.view === "basins") values[q.y] = fmt(y);
   const pq = { model: q.model, transient: q.transient, samples: q.samples, ...values };
   const seq = ++explore.pointSeq;
   explore.point = null;
   $("point-info").textContent = `computing the orbit at ${q.x} = ${fmt(x)}` +
-    (q.view === "map" ? `, ${q.y} = ${fmt(y)}` : "");
+    (q.view === "map" || q.view === "basins" ? `, ${q.y} = ${fmt(y)}` : "");
   const response = await fetch(`/api/point?${queryString(pq)}`);
   const body = await response.json();
   if (seq !== explore.pointSeq) return;
@@ -346,7 +604,8 @@ function drawPoint(p) {
   $("point-info").textContent =
     `${p.model}: ${where}\nperiod ${p.period || "none found (0)"}\n` +
     `Lyapunov spectrum (1/s): ${spectrum.join(", ")}\n` +
-    `(over ${explore.query.samples} periods after ${explore.query.transient}; ${p.seconds.toFixed(3)} s)`;
+    `(over ${explore.query.transient ? explore.query.samples : 200} periods after ` +
+    `${explore.query.transient || 300}; ${p.seconds.toFixed(3)} s)`;
   const small = (title, x, y) => ({
     margin: { l: 45, r: 8, t: 24, b: 34 }, title: { text: title, font: { size: 12 } },
     xaxis: { title: { text: x } }, yaxis: { title: { text: y } }, showlegend: false,
@@ -380,7 +639,7 @@ function queryFromLocation() {
   if (![...p.keys()].length) return null;
   const q = {};
   for (const [k, v] of p) q[k] = v;
-  q.view = q.view === "map" ? "map" : "orbit";
+  q.view = VIEWS.includes(q.view) ? q.view : "orbit";
   return q;
 }
 
@@ -395,12 +654,14 @@ async function start() {
   const info = await (await fetch("/api/models")).json();
   explore.models = info.models;
   // netCDF beside npz when the server has the extra jaxpend[xarray].
-  $("download-nc").hidden = !(info.formats || []).includes("nc");
+  explore.formats = info.formats || [];
+  $("download-nc").hidden = !explore.formats.includes("nc");
   explore.defaults = info.defaults || {};
   fillSelect($("model"), Object.keys(explore.models));
-  $("model").addEventListener("change", () => load(defaultQuery($("model").value, readPanel().view)));
-  $("view-orbit").addEventListener("change", () => load(defaultQuery($("model").value, "orbit")));
-  $("view-map").addEventListener("change", () => load(defaultQuery($("model").value, "map")));
+  $("model").addEventListener("change", () => load(defaultQuery($("model").value, explore.query.view)));
+  for (const view of VIEWS) {
+    $("view-" + view).addEventListener("change", () => load(defaultQuery($("model").value, view)));
+  }
   $("x").addEventListener("change", () => { const q = readPanel(); showQuery(q); });
   $("y").addEventListener("change", () => { const q = readPanel(); showQuery(q); });
   $("observable").addEventListener("change", () => {
@@ -411,7 +672,10 @@ async function start() {
   $("compute").addEventListener("click", () => load(readPanel()));
   $("back").addEventListener("click", () => history.back());
   $("forward").addEventListener("click", () => history.forward());
-  $("reset").addEventListener("click", () => load(defaultQuery(explore.query.model, explore.query.view)));
+  $("reset").addEventListener("click", () => {
+    explore.basinColours = null;  // the first window's colours again
+    load(defaultQuery(explore.query.model, explore.query.view));
+  });
   $("download-npz").addEventListener("click", () => download("npz"));
   $("download-nc").addEventListener("click", () => download("nc"));
   $("download-png").addEventListener("click", () => download("png"));
