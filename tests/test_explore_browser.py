@@ -214,3 +214,41 @@ def test_zoom_click_map_and_history(base, page):
     assert "none" in ticks and "2" in ticks
     shot(page, "map_period")
     assert page.errors == []
+
+
+def test_basins_view_shows_the_image_and_its_legend(base, page):
+    """The basins view of a 12 x 12 grid (tests/test_explore_attractors.py's): the image
+    and its legend appear, the labels are the library's, and a zoom recomputes them on
+    the sub-box; the colours of the attractors found again are kept."""
+    grid = "x=theta0&nx=12&y=v0&ny=12&max_periods=400&A=1.35"
+    page.goto(f"{base}/?view=basins&model=pendulum&{grid}&xmin=-3&xmax=3&ymin=-3&ymax=3")
+    shown = wait_for_view(page)
+
+    def reference(q):
+        return jaxpend.find_attractors(
+            jaxpend.DampedDrivenPendulum(A=1.35),
+            theta0=np.linspace(float(q["xmin"]), float(q["xmax"]), 12),
+            v0=np.linspace(float(q["ymin"]), float(q["ymax"]), 12),
+            max_periods=400,
+        )
+
+    ref = reference(shown["query"])
+    np.testing.assert_array_equal(np.asarray(shown["result"]["labels"]).T, ref.labels)
+    assert page.locator("#plot .heatmaplayer image").count() == 1  # the image
+    legend = page.inner_text("#legend")
+    assert page.locator("#legend .item").count() == len(ref.attractors) + 2
+    a = ref.attractors[0]
+    assert f"1: P1, winding {a.winding:+d}: {100 * a.fraction:.1f} ± " in legend
+    assert "unsettled: 0.0 %" in legend and "diverged: 0.0 %" in legend
+    colours = sorted(page.evaluate("explore.basinColours.refs.map(r => [r.winding, r.slot])"))
+
+    page.evaluate("explore.zoom(-1, 0.5, 0, 2)")
+    zoomed = wait_for_view(page, shown["seq"])
+    np.testing.assert_array_equal(
+        np.asarray(zoomed["result"]["labels"]).T, reference(zoomed["query"]).labels
+    )
+    assert "xmin=-1&xmax=0.5" in page.url
+    assert (
+        sorted(page.evaluate("explore.basinColours.refs.map(r => [r.winding, r.slot])")) == colours
+    )
+    assert page.errors == []

@@ -42,6 +42,7 @@ __all__ = ["make_server", "serve", "STATIC"]
 STATIC = {
     "index.html": "text/html; charset=utf-8",
     "explore.js": "text/javascript; charset=utf-8",
+    "attractors.js": "text/javascript; charset=utf-8",
     "explore.css": "text/css; charset=utf-8",
 }
 
