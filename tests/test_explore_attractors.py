@@ -105,6 +105,48 @@ def test_a_repeated_request_is_answered_from_memory(server, monkeypatch):
     assert status == 200 and len(shown["labels"]) == 12
 
 
+def test_a_newer_view_supersedes_a_search_once_it_ends(server, monkeypatch):
+    """A basins search blocked in its library call while a newer basins view is asked
+    for: the search runs to its end and answers 409, the newer one 200; asked again, the
+    superseded one is answered from memory (the page's retry)."""
+    from jaxpend.explore import _engine
+
+    entered, release = threading.Event(), threading.Event()
+    real = _engine.attractor_basins
+
+    def slow(*args, **kwargs):
+        if not release.is_set():
+            entered.set()
+            release.wait(60)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(_engine, "attractor_basins", slow)
+    first_query = BASINS.replace("xmax=3", "xmax=2.5")
+    newer_query = BASINS.replace("xmax=3", "xmax=2")
+    generation = get(server, "/api/progress")[1]["generation"]
+    first, second = {}, {}
+    thread = threading.Thread(
+        target=lambda: first.update(r=get(server, f"/api/basins?{first_query}"))
+    )
+    thread.start()
+    assert entered.wait(60)
+    thread2 = threading.Thread(
+        target=lambda: second.update(r=get(server, f"/api/basins?{newer_query}"))
+    )
+    thread2.start()
+    for _ in range(6000):  # released once the newer request has begun
+        if get(server, "/api/progress")[1]["generation"] >= generation + 2:
+            break
+        threading.Event().wait(0.01)
+    release.set()
+    thread.join(120), thread2.join(120)
+    assert first["r"][0] == 409 and "superseded" in first["r"][1]["error"]
+    assert second["r"][0] == 200 and second["r"][1]["x"][-1] == 2.0
+    monkeypatch.setattr(_engine, "attractor_basins", lambda *a, **k: pytest.fail("recomputed"))
+    status, again = get(server, f"/api/basins?{first_query}")
+    assert status == 200 and again["x"][-1] == 2.5
+
+
 def test_fractions_equal_the_library(server):
     status, shown = get(server, f"/api/fractions?{FRACTIONS}")
     assert status == 200, shown

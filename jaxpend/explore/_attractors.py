@@ -109,7 +109,20 @@ class BasinsRequest:
         return self.nx * self.ny
 
     def key(self):
-        return ("basins", *dataclasses.astuple(self)[:-2], _items(self.fixed), self.max_periods)
+        return (
+            "basins",
+            self.model,
+            self.axis_x,
+            self.x_lo,
+            self.x_hi,
+            self.nx,
+            self.axis_y,
+            self.y_lo,
+            self.y_hi,
+            self.ny,
+            _items(self.fixed),
+            self.max_periods,
+        )
 
 
 @dataclasses.dataclass(frozen=True)
