@@ -4,7 +4,9 @@
 "use strict";
 
 const $ = (id) => document.getElementById(id);
+const VIEWS = ["orbit", "map", "basins", "fractions"];
 const explore = {
+  formats: [], basinColours: null,
   models: null, defaults: null, query: null, result: null, point: null,
   busy: false, seq: 0, shownSeq: 0, pointSeq: 0, error: "", controller: null,
 };
@@ -30,6 +32,7 @@ function defaultQuery(model, view) {
     return v !== 0 ? [0.5 * v, 1.5 * v] : [-1, 1];
   };
   const q = { view, model, transient: String(d.transient || 300), samples: "200" };
+  if (view === "basins" || view === "fractions") return defaultAttractorQuery(model, view);
   if (view === "orbit") {
     const x = d.orbit ? d.orbit[0] : all[0];
     const [lo, hi] = d.orbit ? [d.orbit[1], d.orbit[2]] : around(x);
@@ -42,6 +45,15 @@ function defaultQuery(model, view) {
                        observable: "period", lyapunov: "0" });
   }
   return q;
+}
+
+// The names the panel disables as "(axis)" or "(box)" in view q.
+function axesOf(q) {
+  if (q.view === "orbit") return [q.x];
+  if (q.view === "fractions") {
+    return [q.x, ...Object.keys(entry(q.model).initial_state).filter((s) => (q[s + "min"] ?? "") !== "")];
+  }
+  return [q.x, q.y];
 }
 
 function queryString(q) {
@@ -64,12 +76,17 @@ function fillSelect(select, options, value) {
 function showQuery(q) {
   const model = q.model;
   document.body.className = q.view;
-  $("view-orbit").checked = q.view === "orbit";
-  $("view-map").checked = q.view === "map";
+  for (const view of VIEWS) $("view-" + view).checked = q.view === view;
+  document.querySelectorAll("[data-views]").forEach((el) => {
+    el.hidden = !el.dataset.views.split(" ").includes(q.view) ||
+      (el.id === "download-nc" && !explore.formats.includes("nc"));
+  });
   $("model").value = model;
   const all = names(model);
-  fillSelect($("x"), all, q.x);
-  fillSelect($("y"), all, q.y);
+  const states = Object.keys(entry(model).initial_state);
+  const xNames = { basins: states, fractions: Object.keys(entry(model).parameters) }[q.view] || all;
+  fillSelect($("x"), xNames, q.x);
+  fillSelect($("y"), q.view === "basins" ? states : all, q.y);
   fillSelect($("component"), entry(model).state_names, q.component);
   $("xmin").value = q.xmin || ""; $("xmax").value = q.xmax || ""; $("nx").value = q.nx || "";
   $("transient").value = q.transient || ""; $("samples").value = q.samples || "";
@@ -80,9 +97,30 @@ function showQuery(q) {
     $("ymin-map").value = q.ymin || ""; $("ymax-map").value = q.ymax || "";
     $("ny").value = q.ny || ""; $("observable").value = q.observable || "period";
   }
+  if (q.view === "basins" || q.view === "fractions") {
+    $("max_periods").value = q.max_periods || "";
+    $("att-samples").value = q.samples || ""; $("seed").value = q.seed || "";
+    $("threshold").value = q.threshold || "";
+    $("transient").value = ""; $("samples").value = "";
+  }
+  const boxes = $("box");
+  boxes.querySelectorAll(".axis").forEach((el) => el.remove());
+  for (const name of states) {
+    const row = document.createElement("div");
+    row.className = "axis";
+    row.textContent = name + " ";
+    for (const end of ["min", "max"]) {
+      const input = document.createElement("input");
+      input.type = "text"; input.inputMode = "decimal"; input.id = `box-${name}${end}`;
+      input.setAttribute("aria-label", `${name} ${end}`);
+      input.value = q[name + end] || "";
+      row.appendChild(input);
+    }
+    boxes.appendChild(row);
+  }
   const box = $("fields");
   box.querySelectorAll(".field").forEach((el) => el.remove());
-  const axes = q.view === "orbit" ? [q.x] : [q.x, q.y];
+  const axes = axesOf(q);
   for (const name of all) {
     const label = document.createElement("label");
     label.className = "field";
@@ -92,7 +130,10 @@ function showQuery(q) {
     const input = document.createElement("input");
     input.type = "text"; input.inputMode = "decimal"; input.id = "field-" + name;
     input.dataset.name = name;
-    if (axes.includes(name)) { input.value = "(axis)"; input.disabled = true; }
+    if (axes.includes(name)) {
+      input.value = q.view === "fractions" && name !== q.x ? "(box)" : "(axis)";
+      input.disabled = true;
+    }
     else input.value = name in q ? q[name] : String(defaultValue(model, name));
     label.appendChild(input);
     box.appendChild(label);
@@ -101,12 +142,26 @@ function showQuery(q) {
 
 // Read the panel back into a query (text is sent as typed: the server checks it).
 function readPanel() {
-  const view = $("view-map").checked ? "map" : "orbit";
+  const view = VIEWS.find((v) => $("view-" + v).checked) || "orbit";
   const model = $("model").value;
   const q = { view, model, x: $("x").value, xmin: $("xmin").value.trim(),
-              xmax: $("xmax").value.trim(), nx: $("nx").value.trim(),
-              transient: $("transient").value.trim(), samples: $("samples").value.trim() };
-  if (view === "orbit") {
+              xmax: $("xmax").value.trim(), nx: $("nx").value.trim() };
+  if (view === "orbit" || view === "map") {
+    Object.assign(q, { transient: $("transient").value.trim(), samples: $("samples").value.trim() });
+  } else {
+    q.max_periods = $("max_periods").value.trim();
+  }
+  if (view === "basins") {
+    Object.assign(q, { y: $("y").value, ymin: $("ymin-map").value.trim(),
+                       ymax: $("ymax-map").value.trim(), ny: $("ny").value.trim() });
+  } else if (view === "fractions") {
+    Object.assign(q, { samples: $("att-samples").value.trim(), seed: $("seed").value.trim(),
+                       threshold: $("threshold").value.trim() });
+    for (const name of Object.keys(entry(model).initial_state)) {
+      q[name + "min"] = $(`box-${name}min`).value.trim();
+      q[name + "max"] = $(`box-${name}max`).value.trim();
+    }
+  } else if (view === "orbit") {
     Object.assign(q, { component: $("component").value, ymin: $("ymin").value.trim(),
                        ymax: $("ymax").value.trim(), bins: $("bins").value.trim(),
                        lyapunov: $("lyapunov").checked ? "1" : "0" });
@@ -116,7 +171,7 @@ function readPanel() {
                        ymax: $("ymax-map").value.trim(), ny: $("ny").value.trim(), observable,
                        lyapunov: observable === "lambda_max" ? "1" : "0" });
   }
-  const axes = view === "orbit" ? [q.x] : [q.x, q.y];
+  const axes = axesOf(q);
   document.querySelectorAll("#fields input").forEach((input) => {
     const name = input.dataset.name;
     if (!axes.includes(name) && String(defaultValue(model, name)) !== input.value.trim())
@@ -151,7 +206,10 @@ async function pollProgress(seq) {
       const p = await (await fetch("/api/progress")).json();
       if (explore.seq === seq && explore.busy && p.total) {
         $("progress").max = p.total; $("progress").value = p.done;
-        $("status-text").textContent = `computing ${p.done} / ${p.total} points`;
+        // An attractor view is one library call: no count of points done until it ends.
+        $("status-text").textContent = p.view === "basins" || p.view === "fractions"
+          ? `searching from ${p.total} initial states (one run)`
+          : `computing ${p.done} / ${p.total} points`;
       }
     } catch (e) { /* the next poll tries again */ }
     await new Promise((r) => setTimeout(r, 150));
@@ -192,8 +250,12 @@ async function load(q, { push = true, retries = 3 } = {}) {
   }
   if (!response.ok) { setMessage(body.error || `HTTP ${response.status}`); return; }
   explore.result = body;
-  $("status-text").textContent = `${body.x.length}${body.y && q.view === "map" ? " x " + body.y.length : ""} points in ${body.seconds.toFixed(2)} s`;
-  await (q.view === "orbit" ? drawOrbit(q, body) : drawMap(q, body));
+  const size = { map: () => `${body.x.length} x ${body.y.length} points`,
+                 basins: () => `${body.x.length} x ${body.y.length} initial states`,
+                 fractions: () => `${body.x.length} values x ${body.samples} initial states` };
+  $("status-text").textContent = `${(size[q.view] || (() => `${body.x.length} points`))()} in ${body.seconds.toFixed(2)} s`;
+  $("legend").hidden = q.view !== "basins";
+  await DRAW[q.view](q, body);
   if (seq !== explore.seq) return;
   // Only a window that was shown enters the history (a superseded zoom does not).
   const url = "?" + queryString(q);
@@ -282,6 +344,8 @@ function drawMap(q, r) {
   return Plotly.react("plot", [trace], layout, plotConfig).then(bindPlot);
 }
 
+const DRAW = { orbit: drawOrbit, map: drawMap, basins: drawBasins, fractions: drawFractions };
+
 function bindPlot(gd) {
   if (gd._exploreBound) return;
   gd._exploreBound = true;
@@ -307,7 +371,8 @@ function fmt(v) { return String(Number(Number(v).toPrecision(8))); }
 function zoom(x0, x1, y0, y1) {
   const q = { ...explore.query };
   q.xmin = fmt(Math.min(x0, x1)); q.xmax = fmt(Math.max(x0, x1));
-  if (y0 !== undefined && y1 !== undefined) {
+  // The fractions view's y is the share (0..1): its zoom is the parameter's alone.
+  if (y0 !== undefined && y1 !== undefined && q.view !== "fractions") {
     q.ymin = fmt(Math.min(y0, y1)); q.ymax = fmt(Math.max(y0, y1));
   }
   return load(q);
@@ -324,12 +389,12 @@ async function click(x, y) {
     if (!input.disabled) values[input.dataset.name] = input.value.trim();
   });
   values[q.x] = fmt(x);
-  if (q.view === "map") values[q.y] = fmt(y);
+  if (q.view === "map" || q.view === "basins") values[q.y] = fmt(y);
   const pq = { model: q.model, transient: q.transient, samples: q.samples, ...values };
   const seq = ++explore.pointSeq;
   explore.point = null;
   $("point-info").textContent = `computing the orbit at ${q.x} = ${fmt(x)}` +
-    (q.view === "map" ? `, ${q.y} = ${fmt(y)}` : "");
+    (q.view === "map" || q.view === "basins" ? `, ${q.y} = ${fmt(y)}` : "");
   const response = await fetch(`/api/point?${queryString(pq)}`);
   const body = await response.json();
   if (seq !== explore.pointSeq) return;
@@ -346,7 +411,8 @@ function drawPoint(p) {
   $("point-info").textContent =
     `${p.model}: ${where}\nperiod ${p.period || "none found (0)"}\n` +
     `Lyapunov spectrum (1/s): ${spectrum.join(", ")}\n` +
-    `(over ${explore.query.samples} periods after ${explore.query.transient}; ${p.seconds.toFixed(3)} s)`;
+    `(over ${explore.query.transient ? explore.query.samples : 200} periods after ` +
+    `${explore.query.transient || 300}; ${p.seconds.toFixed(3)} s)`;
   const small = (title, x, y) => ({
     margin: { l: 45, r: 8, t: 24, b: 34 }, title: { text: title, font: { size: 12 } },
     xaxis: { title: { text: x } }, yaxis: { title: { text: y } }, showlegend: false,
@@ -380,7 +446,7 @@ function queryFromLocation() {
   if (![...p.keys()].length) return null;
   const q = {};
   for (const [k, v] of p) q[k] = v;
-  q.view = q.view === "map" ? "map" : "orbit";
+  q.view = VIEWS.includes(q.view) ? q.view : "orbit";
   return q;
 }
 
@@ -395,12 +461,14 @@ async function start() {
   const info = await (await fetch("/api/models")).json();
   explore.models = info.models;
   // netCDF beside npz when the server has the extra jaxpend[xarray].
-  $("download-nc").hidden = !(info.formats || []).includes("nc");
+  explore.formats = info.formats || [];
+  $("download-nc").hidden = !explore.formats.includes("nc");
   explore.defaults = info.defaults || {};
   fillSelect($("model"), Object.keys(explore.models));
-  $("model").addEventListener("change", () => load(defaultQuery($("model").value, readPanel().view)));
-  $("view-orbit").addEventListener("change", () => load(defaultQuery($("model").value, "orbit")));
-  $("view-map").addEventListener("change", () => load(defaultQuery($("model").value, "map")));
+  $("model").addEventListener("change", () => load(defaultQuery($("model").value, explore.query.view)));
+  for (const view of VIEWS) {
+    $("view-" + view).addEventListener("change", () => load(defaultQuery($("model").value, view)));
+  }
   $("x").addEventListener("change", () => { const q = readPanel(); showQuery(q); });
   $("y").addEventListener("change", () => { const q = readPanel(); showQuery(q); });
   $("observable").addEventListener("change", () => {
@@ -411,7 +479,10 @@ async function start() {
   $("compute").addEventListener("click", () => load(readPanel()));
   $("back").addEventListener("click", () => history.back());
   $("forward").addEventListener("click", () => history.forward());
-  $("reset").addEventListener("click", () => load(defaultQuery(explore.query.model, explore.query.view)));
+  $("reset").addEventListener("click", () => {
+    explore.basinColours = null;  // the first window's colours again
+    load(defaultQuery(explore.query.model, explore.query.view));
+  });
   $("download-npz").addEventListener("click", () => download("npz"));
   $("download-nc").addEventListener("click", () => download("nc"));
   $("download-png").addEventListener("click", () => download("png"));
