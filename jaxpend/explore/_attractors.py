@@ -24,7 +24,16 @@ import numpy as np
 
 from .._core.errors import InputError
 from . import _engine
-from ._requests import _checked, _choice, _fixed, _integer, _model, _number, parse_query
+from ._requests import (
+    _checked,
+    _choice,
+    _fixed,
+    _integer,
+    _model,
+    _number,
+    parse_query,
+    request_key,
+)
 
 __all__ = [
     "BasinsRequest",
@@ -109,20 +118,7 @@ class BasinsRequest:
         return self.nx * self.ny
 
     def key(self):
-        return (
-            "basins",
-            self.model,
-            self.axis_x,
-            self.x_lo,
-            self.x_hi,
-            self.nx,
-            self.axis_y,
-            self.y_lo,
-            self.y_hi,
-            self.ny,
-            _items(self.fixed),
-            self.max_periods,
-        )
+        return request_key("basins", self)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -147,24 +143,7 @@ class FractionsRequest:
         return self.n * self.samples
 
     def key(self):
-        return (
-            "fractions",
-            self.model,
-            self.axis,
-            self.lo,
-            self.hi,
-            self.n,
-            _items(self.box),
-            self.samples,
-            self.seed,
-            self.threshold,
-            _items(self.fixed),
-            self.max_periods,
-        )
-
-
-def _items(mapping: dict) -> tuple:
-    return tuple(sorted(mapping.items()))
+        return request_key("fractions", self)
 
 
 def _range(query: dict, name: str, lo_key: str, hi_key: str) -> tuple[float, float]:

@@ -15,7 +15,7 @@ from urllib.parse import parse_qsl
 from .._core.errors import InputError
 from . import _engine
 
-__all__ = ["OrbitRequest", "MapRequest", "PointRequest", "parse_query", "parse"]
+__all__ = ["OrbitRequest", "MapRequest", "PointRequest", "parse_query", "parse", "request_key"]
 
 # The first window of each model's views: (axis, lo, hi) for the orbit diagram, and
 # (x, lo, hi, y, lo, hi) for the map, around each model's literature values; the
@@ -159,6 +159,13 @@ def _sweep_options(query):
     )
 
 
+def request_key(kind: str, request) -> tuple:
+    """What a request's result is cached under: its kind and every field, a dict as
+    its sorted items (two requests with equal keys ask for the same computation)."""
+    values = (getattr(request, field.name) for field in dataclasses.fields(request))
+    return (kind, *(tuple(sorted(v.items())) if isinstance(v, dict) else v for v in values))
+
+
 @dataclasses.dataclass(frozen=True)
 class OrbitRequest:
     """An orbit diagram: `component`'s samples against `axis` in [lo, hi] at n values."""
@@ -178,18 +185,7 @@ class OrbitRequest:
     yhi: float | None
 
     def key(self):
-        return (
-            "orbit",
-            self.model,
-            self.axis,
-            self.lo,
-            self.hi,
-            self.n,
-            tuple(sorted(self.fixed.items())),
-            self.transient,
-            self.samples,
-            self.lyapunov,
-        )
+        return request_key("orbit", self)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -211,22 +207,7 @@ class MapRequest:
     lyapunov: bool
 
     def key(self):
-        return (
-            "map",
-            self.model,
-            self.axis_x,
-            self.x_lo,
-            self.x_hi,
-            self.nx,
-            self.axis_y,
-            self.y_lo,
-            self.y_hi,
-            self.ny,
-            tuple(sorted(self.fixed.items())),
-            self.transient,
-            self.samples,
-            self.lyapunov,
-        )
+        return request_key("map", self)
 
 
 @dataclasses.dataclass(frozen=True)

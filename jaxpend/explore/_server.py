@@ -91,20 +91,15 @@ def _json_orbit(request: _requests.OrbitRequest, arrays: dict) -> dict:
         if not ylo < yhi:
             ylo, yhi = ylo - 0.5, yhi + 0.5
     density = orbit_density(samples, ylo, yhi, request.bins)
-    out = {
+    return {
         "view": "orbit",
         "axis": request.axis,
         "component": request.component,
         "x": x.tolist(),
         "y_edges": np.linspace(ylo, yhi, request.bins + 1).tolist(),
         "density": density.T.tolist(),  # rows: y bins, columns: x
-        "period": _engine.finite_or_none(arrays["period"]),
-        "winding": _engine.finite_or_none(arrays["winding"]),
-        "status": _engine.finite_or_none(arrays["status"]),
+        **_per_point(arrays),
     }
-    if "lambda_max" in arrays:
-        out["lambda_max"] = _engine.finite_or_none(arrays["lambda_max"])
-    return out
 
 
 def orbit_density(samples: np.ndarray, lo: float, hi: float, bins: int) -> np.ndarray:
@@ -125,20 +120,22 @@ def orbit_density(samples: np.ndarray, lo: float, hi: float, bins: int) -> np.nd
     return np.bincount(flat, minlength=n * bins).reshape(n, bins).astype(np.int32)
 
 
+def _per_point(arrays: dict) -> dict:
+    """The per-point arrays both views draw: period, winding, status, and lambda_max
+    when the sweep computed it (None where not finite)."""
+    names = ("period", "winding", "status", "lambda_max")
+    return {name: _engine.finite_or_none(arrays[name]) for name in names if name in arrays}
+
+
 def _json_map(request: _requests.MapRequest, arrays: dict) -> dict:
-    out = {
+    return {
         "view": "map",
         "axis_x": request.axis_x,
         "axis_y": request.axis_y,
         "x": np.asarray(arrays[request.axis_x], float).tolist(),
         "y": np.asarray(arrays[request.axis_y], float).tolist(),
-        "period": _engine.finite_or_none(arrays["period"]),
-        "winding": _engine.finite_or_none(arrays["winding"]),
-        "status": _engine.finite_or_none(arrays["status"]),
+        **_per_point(arrays),
     }
-    if "lambda_max" in arrays:
-        out["lambda_max"] = _engine.finite_or_none(arrays["lambda_max"])
-    return out
 
 
 def _json_point(request: _requests.PointRequest, result: dict) -> dict:
