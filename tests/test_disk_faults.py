@@ -144,7 +144,7 @@ def test_disk_full_while_writing_the_result_keeps_every_chunk(tmpfs, reference):
 
 
 def test_read_only_output_found_at_write_time(tmpfs, reference, tmp_path, monkeypatch):
-    import jaxpend.cli._sweep_command as command
+    import jaxpend.cli._sweep_outputs as command
 
     arrays, _, _ = reference
     disk = tmpfs(4 * 1024**2)
