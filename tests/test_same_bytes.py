@@ -1,4 +1,5 @@
-"""The same bytes whatever ran before: one compile cache, many device layouts.
+"""The same bytes whatever ran before: one compile cache, many device layouts, in any
+order.
 
 A command run again must never abort, and must write the same file, whatever ran
 before it in the same compilation cache: a run with another number of host devices, or
@@ -13,6 +14,9 @@ import os
 import socket
 import subprocess
 import sys
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 SWEEP = ["bifurcation", "--A", "1.3:1.5:40", "--transient", "40", "--samples", "16", "--quiet"]
 SIMULATE = ["simulate", "--A", "1.3:1.5:48", "--t1", "30", "--n-save", "7"]
@@ -79,13 +83,19 @@ def _run_commands(commands, env):
     assert done.returncode == 0, done.stderr[-2000:]
 
 
-def test_the_same_bytes_after_any_device_layout(tmp_path):
-    """One cache directory; 1, 4, 3, 2 host devices, two processes, 1 device again: every
-    run exits 0 and writes the same bytes (simulate: every layout but the two processes,
-    which only sweeps split)."""
+# In the fuzz's spirit, the order of the layouts is drawn afresh on every run (one
+# example: each layout is a process of its own, ~5 s); any order must give the same
+# bytes, and a failure prints the order that broke it. The first layout runs again last.
+@settings(max_examples=1, derandomize=False, database=None, deadline=None)
+@given(order=st.permutations([1, 4, 3, 2, "2 processes"]))
+def test_the_same_bytes_after_any_device_layout(tmp_path_factory, order):
+    """One cache directory; 1, 4, 3, 2 host devices and two processes in a drawn order,
+    then the first layout again: every run exits 0 and writes the same bytes (simulate:
+    every layout but the two processes, which only sweeps split)."""
+    tmp_path = tmp_path_factory.mktemp("layouts")
     cache = tmp_path / "cache"
     sweeps, simulations = [], []
-    for step, devices in enumerate((1, 4, 3, 2, "2 processes", 1)):
+    for step, devices in enumerate([*order, order[0]]):
         sweep_out = tmp_path / f"sweep-{step}.npz"
         if devices == "2 processes":
             checkpoint = tmp_path / f"ck-{step}"
@@ -114,4 +124,4 @@ def test_the_same_bytes_after_any_device_layout(tmp_path):
         sweeps.append((devices, sweep_out.read_bytes()))
     for runs in (sweeps, simulations):
         first = runs[0][1]
-        assert [devices for devices, data in runs if data != first] == []
+        assert [devices for devices, data in runs if data != first] == [], order
