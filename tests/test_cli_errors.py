@@ -290,6 +290,10 @@ MESSAGES = [
     (["bifurcation", "--A", "1:nan:3"], ["--A", "'nan' is not finite"]),
     (["orbits", "--A", "one"], ["--A", "'one' in 'one' is not a number", "allowed:"]),
     (["explore", "--port", "70000"], ["--port", "0..65535", "70000"]),
+    (
+        ["basins", "--theta0", "-1:1:4", "--v0", "-1:1:4", "--measures", "--out", "b.zarr"],
+        ["--measures", "chunk by chunk", "allowed: an .npz or .nc --out"],
+    ),
     (["paper", "--omega", "0.5,0.6"], ["--omega", "one value per parameter", "got 2 values"]),
     (["paper", "--samples", "10"], ["--samples", ">= 128", "got 10"]),
     # The continued parameter: one START:STOP flag, of a model parameter.

@@ -154,6 +154,12 @@ class SweepCommand:
             raise UsageError(f"{self.name} needs {problem}")
         checkpoint = check_sweep_paths(args)
         settings = self.settings(args, checkpoint)
+        for flag, _, _ in self.reports:
+            if settings.store is not None and getattr(args, flag[2:].replace("-", "_")):
+                raise UsageError(
+                    f"{flag} needs the whole result in memory, but a .zarr --out is written "
+                    f"chunk by chunk; allowed: an .npz or .nc --out, got {args.out!r}"
+                )
         keywords = {keyword: getattr(args, keyword) for _, keyword, _ in self._switches()}
         check_run_time(
             args,
