@@ -55,7 +55,6 @@ __all__ = [
     "UNSETTLED",
     "segment_jit",
     "refill_jit",
-    "gather_jit",
     "forget_cells_jit",
     "empty_carry",
 ]
@@ -351,12 +350,6 @@ def _forget_cells(plan: QueuePlan, carry: QueueCarry) -> QueueCarry:
     )
 
 
-def _gather(plan: QueuePlan, carry: QueueCarry, index) -> QueueCarry:
-    """The slots `index` (B',) as a batch of their own (the queue's tail, compacted)."""
-    return _pinned(plan, jax.tree_util.tree_map(lambda leaf: jnp.take(leaf, index, axis=-1), carry))
-
-
 segment_jit = jax.jit(_segment, static_argnums=0, donate_argnums=2)
 refill_jit = jax.jit(_refill, static_argnums=0, donate_argnums=1)
-gather_jit = jax.jit(_gather, static_argnums=0)
 forget_cells_jit = jax.jit(_forget_cells, static_argnums=0, donate_argnums=1)

@@ -52,14 +52,10 @@ from .queue_step import (
     RUNNING,
     QueuePlan,
     Tables,
-    empty_carry,
-    forget_cells_jit,
-    gather_jit,
-    refill_jit,
-    segment_jit,
 )
 from .registry import Registry
 from .section_cells import cells_of_bits
+from .slot_chunks import SlotChunks, chunk_size
 
 __all__ = ["Members", "QueueResult", "run_queue", "default_batch"]
 
@@ -184,6 +180,10 @@ class _Queue:
         self.returned = np.zeros(0, np.int64)  # members sent back to the queue (pilot)
         self.segments = 0
         self.slot_periods = 0
+        chunk = chunk_size(batch, self.quantum, (_PILOT, _PILOT_FROM), (_COMPACT, _COMPACT_FROM))
+        self.chunks = SlotChunks(
+            self.plan, self.dtype, chunk, self._put, lambda g: self._put(members.model(g))
+        )
         self.resize(batch, None)
         self.tables = None
 
@@ -193,22 +193,14 @@ class _Queue:
     def resize(self, size: int, keep):
         """A batch of `size` slots: empty, or the slots `keep` of the current one."""
         if keep is None or len(keep) == 0:
-            self.carry = self._put(empty_carry(self.plan, size, self.dtype))
+            self.chunks.empty(size)
             self.member = np.full(size, -1, np.int64)
             self.start = np.zeros(size, np.int64)
         else:
             index = np.concatenate([keep, np.full(size - len(keep), keep[0])])
-            self.carry = gather_jit(self.plan, self.carry, self._put(index))
             self.member = np.where(np.arange(size) < len(keep), self.member[index], -1)
             self.start = self.start[index]
-            self.carry = refill_jit(
-                self.plan,
-                self.carry,
-                self._put(np.zeros(size, bool)),
-                self._put(np.zeros((self.plan.n, size), self.dtype)),
-                self._put(np.zeros(size, np.int32)),
-                self._put(self.member >= 0),
-            )
+            self.chunks.gather(index, self.member >= 0)
         self.size = size
         self.group = np.zeros(size, np.int32)
         busy = self.member >= 0
@@ -227,14 +219,7 @@ class _Queue:
         groups = self.members.groups
         y0[:, slots] = self.members.states[new // groups].T
         self.group[slots] = new % groups
-        self.carry = refill_jit(
-            self.plan,
-            self.carry,
-            self._put(mask),
-            self._put(y0),
-            self._put(self.group.astype(np.int32)),
-            self._put(self.member >= 0),
-        )
+        self.chunks.refill(mask, y0, self.group.astype(np.int32), self.member >= 0)
 
     def admit(self, free: int) -> np.ndarray:
         """The next `free` members (or fewer, at the end), round-robin over the groups.
@@ -298,14 +283,13 @@ class _Queue:
         """One segment of every slot, then the host's reading of it."""
         if self.tables is None or self.registry.changed:
             self.write_tables()
-        model = self._put(self.members.model(self.group))
         # Periods longer than `min_repeat` are looked for every _LONG_EVERY segments.
         numbers = dict(self.numbers, long=np.bool_(self.segments % _LONG_EVERY == 0))
         numbers = jax.device_put(numbers, self.replicated)
-        self.carry, report = segment_jit(self.plan, model, self.carry, self.tables, numbers)
+        report = self.chunks.segment(self.group, self.tables, numbers)
         self.segments += 1
         self.slot_periods += self.size * self.plan.segment
-        code = np.asarray(report["code"])
+        code = report["code"]
         done = (code != RUNNING) & (self.member >= 0)
         if not done.any():
             return
@@ -314,17 +298,13 @@ class _Queue:
         self.code[members] = code[slots]
         self.age[members] = (self.segments - self.start[slots]) * self.plan.segment
         codes = code[slots]
-        entry = np.asarray(report["entry"])[slots]
+        entry = report["entry"][slots]
         if (codes == NEW_PERIODIC).any():
-            report = {name: np.asarray(report[name]) for name in ("period", "winding", "point")}
+            for name in ("period", "winding", "point"):
+                report[name] = self.chunks.report(name, self.size)
         periodic_ids, aperiodic_ids = self.registry.entry_ids()
         groups = self.group[slots]
-        history = {}
-
-        def read(name):
-            if name not in history:
-                history[name] = np.asarray(getattr(self.carry, name))
-            return history[name]
+        read = self.chunks.read
 
         home = codes == HOME_PERIODIC
         if home.any():
@@ -350,16 +330,16 @@ class _Queue:
         rows = self.plan.history
 
         def cycle():
-            return read("history")[rows - period :, :, slot]
+            return read("history", slot)[rows - period :, :]
 
         return self.registry.add_periodic(
             group, period, int(report["winding"][slot]), report["point"][:, slot], cycle
         )
 
     def _aperiodic(self, slot, group, read) -> int:
-        cells = cells_of_bits(read("located")[:, slot])
-        points = read("history")[:, :, slot]
-        rotation = float(np.mean(read("turns")[:, slot]))
+        cells = cells_of_bits(read("located", slot))
+        points = read("history", slot)
+        rotation = float(np.mean(read("turns", slot)))
         return self.registry.add_aperiodic(group, cells, points[::-1], rotation)
 
     def pilot_box(self) -> None:
@@ -372,7 +352,7 @@ class _Queue:
         self.numbers["upper"] = np.full(n, 1.0, self.dtype)
         self.round()
         busy = self.member >= 0
-        samples = np.asarray(self.carry.history)[-self.plan.segment :][:, :, busy]
+        samples = self.chunks.field("history", self.size)[-self.plan.segment :][:, :, busy]
         lower, upper = self.numbers["lower"].copy(), self.numbers["upper"].copy()
         for c in range(n):
             values = samples[:, c].reshape(-1)
@@ -389,7 +369,7 @@ class _Queue:
         self.registry.cells = dataclasses.replace(
             self.registry.cells, lower=tuple(lower), upper=tuple(upper)
         )
-        self.carry = forget_cells_jit(self.plan, self.carry)
+        self.chunks.forget_cells()
 
     def waiting(self) -> bool:
         return bool(self.taken.sum() < self.members.count or len(self.returned))
