@@ -79,9 +79,30 @@ def _search(history, age, tol, lowest, highest, evidence, min_repeat, angles, di
         divides = (q < period) & (period % q == 0)
         return refused | (divides & shorter)
 
-    # A proper divisor of a period <= highest is at most highest // 2.
-    refused = jax.lax.fori_loop(0, highest // 2, refuse, jnp.zeros(period.shape, jnp.bool_))
+    # A proper divisor of a period <= highest is at most highest // 2. Only a member with
+    # a period is ever refused, so a batch without one skips the loop.
+    no = jnp.zeros(period.shape, jnp.bool_)
+    refused = jax.lax.cond(
+        jnp.any(period > 0),
+        lambda: jax.lax.fori_loop(0, highest // 2, refuse, no),
+        lambda: no,
+    )
     return period, refused
+
+
+def _may_repeat(history, age, tol, lowest, highest, min_repeat, angles, short):
+    """Whether any member without a short period could pass `_search` for a period in
+    [lowest, highest]: its newest sample repeats within `tol` with such a lag p (the
+    first of the comparisons every p asks for) and it is old enough for p. Twice `tol`:
+    a margin for rounding, which can only cost a search, never skip one."""
+    rows = history.shape[0]
+    newest = history[rows - 1 :]
+    # Row k of `then` is the sample highest - k periods before the newest.
+    then = history[rows - 1 - highest : rows - lowest]
+    lag = jnp.arange(highest, lowest - 1, -1, dtype=jnp.int32)[:, None]
+    old = age[None, :] >= jnp.maximum(lag, min_repeat) + lag
+    close = (_distance(newest, then, angles) <= 2 * tol) & old
+    return jnp.any(jnp.any(close, axis=0) & (short == 0))
 
 
 def settled_period(
@@ -118,7 +139,12 @@ def settled_period(
             )  # fmt: skip
             return jnp.where(no, 0, found)
 
-        found = jax.lax.cond(jnp.asarray(long), long_periods, lambda _: jnp.zeros_like(short), None)
+        # Most segments' batches hold no member whose newest sample repeats with a long
+        # lag: their search would find nothing, and is skipped.
+        wanted = jnp.asarray(long) & _may_repeat(
+            history, age, tol, min_repeat + 1, max_period, min_repeat, angles, short
+        )
+        found = jax.lax.cond(wanted, long_periods, lambda _: jnp.zeros_like(short), None)
     else:
         found = jnp.zeros_like(short)
     # The smallest period wins: a short one found, even refused, hides the long ones.
