@@ -5,7 +5,9 @@ a batch of `batch` slots runs on the devices, sharded along the batch as the swe
 engine's chunks are. Each round:
 
 1. the device integrates every slot for one segment of K drive periods and gives each
-   its verdict (`queue_step`: home, settled, located, diverged, unsettled, running);
+   its verdict (`queue_step`: home, settled, located, diverged, unsettled, running),
+   one call per chunk of the batch (`slot_chunks.py`: one chunk size, so one compile,
+   serves every batch size of the run);
 2. the host reads the verdicts (a few small arrays), registers the attractors that
    settled members found (`Registry`), records every finished member, and puts the
    next members of the queue into the freed slots (`refill`); when the registry
@@ -60,12 +62,12 @@ from .slot_chunks import SlotChunks, chunk_size
 __all__ = ["Members", "QueueResult", "run_queue", "default_batch"]
 
 # The tail: once the queue is empty and at most 1/_COMPACT of the slots are busy, the
-# busy ones move to a batch that fits them. Each batch size is one compile of the
-# segment (2-4 s on a 2-core CPU), so sizes step by 4: a few per run at most.
+# busy ones move to a batch that fits them (whole chunks of `slot_chunks.py`: no
+# compile, a copy of the busy slots through the host), so sizes step by 4.
 _COMPACT = 4
 # ... and only once the queue has been empty for this many rounds (128 periods: a tail
-# that long is a slow one, worth a compile), and only a batch of at least this many
-# slots per device: a smaller one's segments cost less than a compile.
+# that long is a slow one), and only a batch of at least this many slots per device
+# (its chunks then a quarter of it, at least 256 slots per device).
 _TAIL_ROUNDS = 16
 # Segments between two searches for periods longer than `min_repeat` (16 .. 64): such a
 # search costs 16 times a short one, a few periods' integration of every slot; a member
@@ -73,10 +75,11 @@ _TAIL_ROUNDS = 16
 _LONG_EVERY = 4
 _COMPACT_FROM = 1024
 # The pilot (module docstring): a batch of at least _PILOT_FROM slots per device, for at
-# least 4 pilots' worth of members, starts _PILOT times smaller; one compile more (2-4 s
-# here), against up to 15/16 of the first batch searching for attractors nobody has
-# found yet. A full batch stalls when, from _PILOT_ROUNDS segments on, the last
-# _STALL_ROUNDS saw fewer than 1% of its slots finish while more than half are busy.
+# least 4 pilots' worth of members, starts _PILOT times smaller (the pilot is one chunk
+# of `slot_chunks.py`, the full batch _PILOT of them: no compile of its own), rather
+# than up to 15/16 of the first batch searching for attractors nobody has found yet. A
+# full batch stalls when, from _PILOT_ROUNDS segments on, the last _STALL_ROUNDS saw
+# fewer than 1% of its slots finish while more than half are busy.
 _PILOT = 16
 _PILOT_FROM = 2048
 _PILOT_ROUNDS = 6
