@@ -101,14 +101,8 @@ class SlotChunks:
         for i, part in enumerate(self._parts()):
             if not mask[part].any() and np.array_equal(active[part], self.active[part]):
                 continue
-            self.carries[i] = refill_jit(
-                self.plan,
-                self.carries[i],
-                self.put(mask[part]),
-                self.put(y0[:, part]),
-                self.put(group[part]),
-                self.put(active[part]),
-            )
+            placed = self.put((mask[part], y0[:, part], group[part], active[part]))
+            self.carries[i] = refill_jit(self.plan, self.carries[i], *placed)
             if mask[part].any():
                 self.models[i] = None
         self.active = active

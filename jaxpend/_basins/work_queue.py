@@ -155,9 +155,11 @@ def _shardings(mesh):
 
 
 def _put(tree, batch, replicated):
-    return jax.tree_util.tree_map(
-        lambda leaf: jax.device_put(leaf, batch(leaf) if np.ndim(leaf) else replicated), tree
+    # One call for the whole tree: a round places a few small arrays per chunk.
+    shardings = jax.tree_util.tree_map(
+        lambda leaf: batch(leaf) if np.ndim(leaf) else replicated, tree
     )
+    return jax.device_put(tree, shardings)
 
 
 class _Queue:
