@@ -5,7 +5,9 @@ a batch of `batch` slots runs on the devices, sharded along the batch as the swe
 engine's chunks are. Each round:
 
 1. the device integrates every slot for one segment of K drive periods and gives each
-   its verdict (`queue_step`: home, settled, located, diverged, unsettled, running);
+   its verdict (`queue_step`: home, settled, located, diverged, unsettled, running),
+   one call per chunk of the batch (`slot_chunks.py`: one chunk size, so one compile,
+   serves every batch size of the run);
 2. the host reads the verdicts (a few small arrays), registers the attractors that
    settled members found (`Registry`), records every finished member, and puts the
    next members of the queue into the freed slots (`refill`); when the registry
@@ -52,24 +54,20 @@ from .queue_step import (
     RUNNING,
     QueuePlan,
     Tables,
-    empty_carry,
-    forget_cells_jit,
-    gather_jit,
-    refill_jit,
-    segment_jit,
 )
 from .registry import Registry
 from .section_cells import cells_of_bits
+from .slot_chunks import SlotChunks, chunk_size
 
 __all__ = ["Members", "QueueResult", "run_queue", "default_batch"]
 
 # The tail: once the queue is empty and at most 1/_COMPACT of the slots are busy, the
-# busy ones move to a batch that fits them. Each batch size is one compile of the
-# segment (2-4 s on a 2-core CPU), so sizes step by 4: a few per run at most.
+# busy ones move to a batch that fits them (whole chunks of `slot_chunks.py`: no
+# compile, a copy of the busy slots through the host), so sizes step by 4.
 _COMPACT = 4
 # ... and only once the queue has been empty for this many rounds (128 periods: a tail
-# that long is a slow one, worth a compile), and only a batch of at least this many
-# slots per device: a smaller one's segments cost less than a compile.
+# that long is a slow one), and only a batch of at least this many slots per device
+# (its chunks then a quarter of it, at least 256 slots per device).
 _TAIL_ROUNDS = 16
 # Segments between two searches for periods longer than `min_repeat` (16 .. 64): such a
 # search costs 16 times a short one, a few periods' integration of every slot; a member
@@ -77,10 +75,11 @@ _TAIL_ROUNDS = 16
 _LONG_EVERY = 4
 _COMPACT_FROM = 1024
 # The pilot (module docstring): a batch of at least _PILOT_FROM slots per device, for at
-# least 4 pilots' worth of members, starts _PILOT times smaller; one compile more (2-4 s
-# here), against up to 15/16 of the first batch searching for attractors nobody has
-# found yet. A full batch stalls when, from _PILOT_ROUNDS segments on, the last
-# _STALL_ROUNDS saw fewer than 1% of its slots finish while more than half are busy.
+# least 4 pilots' worth of members, starts _PILOT times smaller (the pilot is one chunk
+# of `slot_chunks.py`, the full batch _PILOT of them: no compile of its own), rather
+# than up to 15/16 of the first batch searching for attractors nobody has found yet. A
+# full batch stalls when, from _PILOT_ROUNDS segments on, the last _STALL_ROUNDS saw
+# fewer than 1% of its slots finish while more than half are busy.
 _PILOT = 16
 _PILOT_FROM = 2048
 _PILOT_ROUNDS = 6
@@ -156,9 +155,11 @@ def _shardings(mesh):
 
 
 def _put(tree, batch, replicated):
-    return jax.tree_util.tree_map(
-        lambda leaf: jax.device_put(leaf, batch(leaf) if np.ndim(leaf) else replicated), tree
+    # One call for the whole tree: a round places a few small arrays per chunk.
+    shardings = jax.tree_util.tree_map(
+        lambda leaf: batch(leaf) if np.ndim(leaf) else replicated, tree
     )
+    return jax.device_put(tree, shardings)
 
 
 class _Queue:
@@ -184,6 +185,10 @@ class _Queue:
         self.returned = np.zeros(0, np.int64)  # members sent back to the queue (pilot)
         self.segments = 0
         self.slot_periods = 0
+        chunk = chunk_size(batch, self.quantum, (_PILOT, _PILOT_FROM), (_COMPACT, _COMPACT_FROM))
+        self.chunks = SlotChunks(
+            self.plan, self.dtype, chunk, self._put, lambda g: self._put(members.model(g))
+        )
         self.resize(batch, None)
         self.tables = None
 
@@ -193,22 +198,14 @@ class _Queue:
     def resize(self, size: int, keep):
         """A batch of `size` slots: empty, or the slots `keep` of the current one."""
         if keep is None or len(keep) == 0:
-            self.carry = self._put(empty_carry(self.plan, size, self.dtype))
+            self.chunks.empty(size)
             self.member = np.full(size, -1, np.int64)
             self.start = np.zeros(size, np.int64)
         else:
             index = np.concatenate([keep, np.full(size - len(keep), keep[0])])
-            self.carry = gather_jit(self.plan, self.carry, self._put(index))
             self.member = np.where(np.arange(size) < len(keep), self.member[index], -1)
             self.start = self.start[index]
-            self.carry = refill_jit(
-                self.plan,
-                self.carry,
-                self._put(np.zeros(size, bool)),
-                self._put(np.zeros((self.plan.n, size), self.dtype)),
-                self._put(np.zeros(size, np.int32)),
-                self._put(self.member >= 0),
-            )
+            self.chunks.gather(index, self.member >= 0)
         self.size = size
         self.group = np.zeros(size, np.int32)
         busy = self.member >= 0
@@ -227,14 +224,7 @@ class _Queue:
         groups = self.members.groups
         y0[:, slots] = self.members.states[new // groups].T
         self.group[slots] = new % groups
-        self.carry = refill_jit(
-            self.plan,
-            self.carry,
-            self._put(mask),
-            self._put(y0),
-            self._put(self.group.astype(np.int32)),
-            self._put(self.member >= 0),
-        )
+        self.chunks.refill(mask, y0, self.group.astype(np.int32), self.member >= 0)
 
     def admit(self, free: int) -> np.ndarray:
         """The next `free` members (or fewer, at the end), round-robin over the groups.
@@ -298,14 +288,13 @@ class _Queue:
         """One segment of every slot, then the host's reading of it."""
         if self.tables is None or self.registry.changed:
             self.write_tables()
-        model = self._put(self.members.model(self.group))
         # Periods longer than `min_repeat` are looked for every _LONG_EVERY segments.
         numbers = dict(self.numbers, long=np.bool_(self.segments % _LONG_EVERY == 0))
         numbers = jax.device_put(numbers, self.replicated)
-        self.carry, report = segment_jit(self.plan, model, self.carry, self.tables, numbers)
+        report = self.chunks.segment(self.group, self.tables, numbers)
         self.segments += 1
         self.slot_periods += self.size * self.plan.segment
-        code = np.asarray(report["code"])
+        code = report["code"]
         done = (code != RUNNING) & (self.member >= 0)
         if not done.any():
             return
@@ -314,17 +303,13 @@ class _Queue:
         self.code[members] = code[slots]
         self.age[members] = (self.segments - self.start[slots]) * self.plan.segment
         codes = code[slots]
-        entry = np.asarray(report["entry"])[slots]
+        entry = report["entry"][slots]
         if (codes == NEW_PERIODIC).any():
-            report = {name: np.asarray(report[name]) for name in ("period", "winding", "point")}
+            for name in ("period", "winding", "point"):
+                report[name] = self.chunks.report(name, self.size)
         periodic_ids, aperiodic_ids = self.registry.entry_ids()
         groups = self.group[slots]
-        history = {}
-
-        def read(name):
-            if name not in history:
-                history[name] = np.asarray(getattr(self.carry, name))
-            return history[name]
+        read = self.chunks.read
 
         home = codes == HOME_PERIODIC
         if home.any():
@@ -350,16 +335,16 @@ class _Queue:
         rows = self.plan.history
 
         def cycle():
-            return read("history")[rows - period :, :, slot]
+            return read("history", slot)[rows - period :, :]
 
         return self.registry.add_periodic(
             group, period, int(report["winding"][slot]), report["point"][:, slot], cycle
         )
 
     def _aperiodic(self, slot, group, read) -> int:
-        cells = cells_of_bits(read("located")[:, slot])
-        points = read("history")[:, :, slot]
-        rotation = float(np.mean(read("turns")[:, slot]))
+        cells = cells_of_bits(read("located", slot))
+        points = read("history", slot)
+        rotation = float(np.mean(read("turns", slot)))
         return self.registry.add_aperiodic(group, cells, points[::-1], rotation)
 
     def pilot_box(self) -> None:
@@ -372,7 +357,7 @@ class _Queue:
         self.numbers["upper"] = np.full(n, 1.0, self.dtype)
         self.round()
         busy = self.member >= 0
-        samples = np.asarray(self.carry.history)[-self.plan.segment :][:, :, busy]
+        samples = self.chunks.field("history", self.size)[-self.plan.segment :][:, :, busy]
         lower, upper = self.numbers["lower"].copy(), self.numbers["upper"].copy()
         for c in range(n):
             values = samples[:, c].reshape(-1)
@@ -389,7 +374,7 @@ class _Queue:
         self.registry.cells = dataclasses.replace(
             self.registry.cells, lower=tuple(lower), upper=tuple(upper)
         )
-        self.carry = forget_cells_jit(self.plan, self.carry)
+        self.chunks.forget_cells()
 
     def waiting(self) -> bool:
         return bool(self.taken.sum() < self.members.count or len(self.returned))
