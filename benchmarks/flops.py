@@ -74,10 +74,10 @@ def configurations(quick=False):
     """(name, worker kind, XLA_FLAGS, precisions) of every configuration measured."""
     hoisted = _hoisted_flag()
     rows = [
-        ("jaxpend, 2 devices, hoisted loops (the CLI)", "jaxpend", f"{DEVICES_FLAG} {hoisted}",
-         ("float64", "float32")),
+        ("jaxpend, 2 devices, hoisted loops (JAXPEND_HOISTED_LOOPS=1)", "jaxpend",
+         f"{DEVICES_FLAG} {hoisted}", ("float64", "float32")),
         ("jaxpend, 1 device, hoisted loops", "jaxpend", hoisted, ("float64", "float32")),
-        ("jaxpend, 2 devices, XLA default", "jaxpend", DEVICES_FLAG, ("float64",)),
+        ("jaxpend, 2 devices, XLA default (the CLI)", "jaxpend", DEVICES_FLAG, ("float64",)),
         ("jaxpend, 1 device, XLA default (a script)", "jaxpend", "", ("float64",)),
         ("numba Dopri8, fast sine, 2 threads", "numba-fast", "", ("float64",)),
         ("numba Dopri8, libm sine, 2 threads", "numba-libm", "", ("float64",)),
@@ -398,7 +398,7 @@ def measure(configs, sizes, repeats, scan_n, scan_repeats, scan_blocks=SCAN_BLOC
             save(timings, scan)
         if scan_n:
             periods = periods_for(scan_n)
-            for name in (configs[0][0], "jaxpend, 2 devices, XLA default"):
+            for name in (configs[0][0], "jaxpend, 2 devices, XLA default (the CLI)"):
                 if name not in workers:
                     continue
                 jobs = [dict(what="pass", n=scan_n, periods=periods, precision="float64", block=b)
@@ -699,17 +699,19 @@ def report(meta, timings, scan, structures, counts, peak, configs):
 
 
 def _ratios(rows, configs):
-    cli, one = "jaxpend, 2 devices, hoisted loops (the CLI)", "jaxpend, 1 device, hoisted loops"
+    hoisted = "jaxpend, 2 devices, hoisted loops (JAXPEND_HOISTED_LOOPS=1)"
+    one = "jaxpend, 1 device, hoisted loops"
     default2, default1 = (
-        "jaxpend, 2 devices, XLA default",
+        "jaxpend, 2 devices, XLA default (the CLI)",
         "jaxpend, 1 device, XLA default (a script)",
     )
     pairs = [
-        ("2 devices / 1 device, hoisted loops", cli, one),
+        ("2 devices / 1 device, hoisted loops", hoisted, one),
         ("2 devices / 1 device, XLA default", default2, default1),
-        ("jaxpend (CLI) / numba fast sine", cli, "numba Dopri8, fast sine, 2 threads"),
-        ("jaxpend (CLI) / jaxpend 2 devices, XLA default", cli, default2),
-        ("jaxpend (CLI) / jaxpend 1 device, XLA default", cli, default1),
+        ("jaxpend (CLI) / numba fast sine", default2, "numba Dopri8, fast sine, 2 threads"),
+        ("jaxpend hoisted / numba fast sine", hoisted, "numba Dopri8, fast sine, 2 threads"),
+        ("jaxpend hoisted / jaxpend 2 devices, XLA default", hoisted, default2),
+        ("jaxpend hoisted / jaxpend 1 device, XLA default", hoisted, default1),
     ]
     sizes = sorted({r["n"] for r in rows})
     table = []
@@ -719,7 +721,7 @@ def _ratios(rows, configs):
             ra, rb = _find(rows, a, "float64", n), _find(rows, b, "float64", n)
             line.append(ra["Msteps_s"] / rb["Msteps_s"] if ra and rb else "-")
         table.append(line)
-    for name in (cli, one):
+    for name in (hoisted, one):
         line = [f"float32 / float64, {name}"]
         for n in sizes:
             r32, r64 = _find(rows, name, "float32", n), _find(rows, name, "float64", n)
