@@ -12,9 +12,7 @@ precision, solver and steps per period, and the search's settings. No JAX here.
 
 import dataclasses
 
-import numpy as np
-
-from .._core.labelled import describe, field_attrs, variable
+from .._core.labelled import axis_attrs, component_coord, describe, field_attrs, variable
 
 __all__ = ["attractors_labels", "continuation_labels"]
 
@@ -22,21 +20,11 @@ _FRACTION = {"long_name": "share of the initial states", "units": "1"}
 _KIND_NOTE = "periodic, chaotic, quasi-periodic, long-periodic or aperiodic"
 
 
-def _initial_attrs(units, name, state_names):
-    if name.endswith("0") and name[:-1] in state_names:
-        return field_attrs(units, name[:-1], initial=True)
-    return field_attrs(units, name)
-
-
 def _settings_attrs(model, settings) -> dict:
     """The model, its fixed parameters and the search's settings, as attributes."""
-    from ..models._base import parameter_names
+    from ..models._base import fixed_parameters
 
-    attrs = {"model": type(model).__name__}
-    for name in parameter_names(model):
-        value = np.asarray(getattr(model, name))
-        if value.size == 1:
-            attrs[name] = float(value.reshape(-1)[0])
+    attrs = {"model": type(model).__name__, **fixed_parameters(model)}
     for field in dataclasses.fields(settings):
         if field.name == "quiet":  # how it ran, not what it computed
             continue
@@ -49,20 +37,14 @@ def _settings_attrs(model, settings) -> dict:
     return attrs
 
 
-def _component(names, units) -> dict:
-    return variable(
-        ["component"], {"units": [field_attrs(units, n)["units"] for n in names]}, values=names
-    )
-
-
 def attractors_labels(result) -> dict:
     """The description of an `Attractors`' arrays (`Attractors.arrays`)."""
     units = dict(getattr(result.model, "units", {}) or {})
     names = list(result.state_names)
     grid = list(result.axes) if result.kind == "grid" else ["member"]
-    coords = {"component": _component(names, units)}
+    coords = {"component": component_coord(names, units)}
     for name in result.axes if result.kind == "grid" else ():
-        coords[name] = variable([name], _initial_attrs(units, name, names))
+        coords[name] = variable([name], axis_attrs(name, units, names))
     count = len(result.attractors)
     coords["attractor"] = variable(["attractor"], {"long_name": "attractor id"}, key="attractor_id")
     along = ["attractor"]
@@ -112,7 +94,7 @@ def continuation_labels(continuation) -> dict:
     coords["attractor"] = variable(
         ["attractor"], {"long_name": "attractor id, matched across values"}, key="attractor_ids"
     )
-    coords["component"] = _component(names, units)
+    coords["component"] = component_coord(names, units)
     per_id = [*axes, "attractor"]
     variables = {
         "fractions": variable(per_id, _FRACTION),

@@ -42,6 +42,8 @@ __all__ = [
     "to_dataset",
     "clean_attrs",
     "field_attrs",
+    "axis_attrs",
+    "component_coord",
     "version",
 ]
 
@@ -203,6 +205,21 @@ def field_attrs(units: Mapping, name: str, *, initial: bool = False) -> dict:
     if initial:
         long_name = f"initial {long_name}"
     return {"long_name": long_name, "units": unit}
+
+
+def axis_attrs(name: str, units: Mapping, state_names) -> dict:
+    """`long_name` and `units` of a grid axis: a model field, or an initial state
+    (`theta0`: "initial angle", rad)."""
+    if name.endswith("0") and name[:-1] in state_names:
+        return field_attrs(units, name[:-1], initial=True)
+    return field_attrs(units, name)
+
+
+def component_coord(names, units: Mapping) -> dict:
+    """The `component` coordinate: the state components' names, each one's unit."""
+    return variable(
+        ["component"], {"units": [field_attrs(units, n)["units"] for n in names]}, values=names
+    )
 
 
 @functools.cache

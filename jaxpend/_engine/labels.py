@@ -12,7 +12,7 @@ chunk, so both give the same Dataset. No JAX here.
 
 from collections.abc import Mapping
 
-from .._core.labelled import describe, field_attrs, variable
+from .._core.labelled import axis_attrs, describe, field_attrs, variable
 from .._core.status import STATUS_ATTRS
 
 __all__ = ["sweep_labels", "output_dims", "axis_attrs"]
@@ -25,14 +25,6 @@ _SCALARS = {
     "lambda_2": {"long_name": "second Lyapunov exponent", "units": "1/s"},
     "status": STATUS_ATTRS,
 }
-
-
-def axis_attrs(name: str, units: Mapping, state_names) -> dict:
-    """`long_name` and `units` of a grid axis: a model field, or an initial state
-    (`theta0`: "initial angle", rad)."""
-    if name.endswith("0") and name[:-1] in state_names:
-        return field_attrs(units, name[:-1], initial=True)
-    return field_attrs(units, name)
 
 
 def output_dims(name: str, trailing: int, state_names) -> tuple[str, ...]:

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from .._core.errors import InputError
-from .._core.labelled import attach, describe, field_attrs, variable
+from .._core.labelled import attach, axis_attrs, describe, field_attrs, variable
 from .._core.status import STATUS_ATTRS
 
 __all__ = ["BatchAxes", "batch_axes", "simulation_arrays", "trajectory_labels"]
@@ -50,18 +50,13 @@ def batch_axes(shape, *, model=None, axes: Mapping | None = None) -> BatchAxes:
     states = tuple(getattr(model, "state_names", ()) or ()) if model is not None else ()
 
     def attrs(name):
-        if name.endswith("0") and name[:-1] in states:
-            return field_attrs(units, name[:-1], initial=True)
-        return field_attrs(units, name)
+        return axis_attrs(name, units, states)
 
     fixed = {}
     if model is not None:
-        from ..models._base import parameter_names
+        from ..models._base import fixed_parameters
 
-        for name in parameter_names(model):
-            value = np.asarray(getattr(model, name))
-            if value.size == 1:
-                fixed[name] = float(value.reshape(-1)[0])
+        fixed = fixed_parameters(model)
     if axes is not None:
         axes = {name: np.asarray(values).reshape(-1) for name, values in axes.items()}
         grid = tuple(len(v) for v in axes.values())

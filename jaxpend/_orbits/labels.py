@@ -12,7 +12,7 @@ curves (with the second parameter's own axis), `orbit` for a search; `component`
 
 import numpy as np
 
-from .._core.labelled import describe, field_attrs, variable
+from .._core.labelled import component_coord, describe, field_attrs, variable
 
 __all__ = ["provenance", "branch_labels", "cascade_labels", "curves_labels", "search_labels"]
 
@@ -21,13 +21,9 @@ _MULTIPLIERS = {"long_name": "Floquet multipliers, by decreasing modulus", "unit
 
 def provenance(model, *, solver, steps_per_period, **settings) -> dict:
     """What an orbit result records of its computation (module docstring)."""
-    from ..models._base import parameter_names, state_names_of
+    from ..models._base import fixed_parameters, state_names_of
 
-    fixed = {}
-    for name in parameter_names(model):
-        value = np.asarray(getattr(model, name))
-        if value.size == 1:
-            fixed[name] = float(value.reshape(-1)[0])
+    fixed = fixed_parameters(model)
     name = getattr(solver, "__name__", None) or type(solver).__name__
     return {
         "model": type(model).__name__,
@@ -50,19 +46,13 @@ def _split(provenance: dict, *, drop=()):
     return units, names, {**fixed, **p}
 
 
-def _component(names, units) -> dict:
-    return variable(
-        ["component"], {"units": [field_attrs(units, n)["units"] for n in names]}, values=names
-    )
-
-
 def branch_labels(branch) -> dict:
     units, names, attrs = _split(branch.provenance, drop=(branch.parameter,))
     p = branch.parameter
     at = field_attrs(units, p)
     coords = {p: variable(["point"], at, key="values")}
     if names:
-        coords["component"] = _component(names, units)
+        coords["component"] = component_coord(names, units)
     kinds = {
         "long_name": "kind of bifurcation",
         "flag_values": [0, 1, 2],
@@ -98,7 +88,7 @@ def cascade_labels(cascade) -> dict:
     at = field_attrs(units, p)
     return describe(
         result="Cascade",
-        coords={"component": _component(names, units)} if names else {},
+        coords={"component": component_coord(names, units)} if names else {},
         variables={
             "period": variable(["doubling"], {"long_name": "period before it doubles"}),
             "value": variable(["doubling"], {**at, "long_name": f"{p} at the doubling"}),
@@ -147,7 +137,7 @@ def search_labels(search) -> dict:
     units, names, attrs = _split(search.provenance)
     return describe(
         result="OrbitSearch",
-        coords={"component": _component(names, units)} if names else {},
+        coords={"component": component_coord(names, units)} if names else {},
         variables={
             "period": variable(
                 ["orbit"], {"long_name": "minimal period", "units": "drive periods"}

@@ -259,11 +259,12 @@ def run(args) -> int:
         )
     states = args.samples if boxes else int(np.prod([v.size for v in axes.values()] or [1]))
     values = int(np.prod([v.size for v in ranges.values()] or [1]))
+    resolved = AttractorSettings(**settings)
     check_run_time(
         args,
         members=states * values,
-        periods=AttractorSettings(**settings).max_periods,
-        steps_per_period=AttractorSettings(**settings).steps_per_period,
+        periods=resolved.max_periods,
+        steps_per_period=resolved.steps_per_period,
         flags="--max-periods, --samples or the grid",
     )
     keywords = {**settings, **numbers, **fixed, **axes, **{k: tuple(v) for k, v in boxes.items()}}

@@ -128,6 +128,10 @@ class SweepCommand:
         parser.set_defaults(func=self.run)
         return parser
 
+    def _asked_reports(self, args) -> list[str]:
+        """The flags of `reports` given on this command line."""
+        return [flag for flag, _, _ in self.reports if getattr(args, flag[2:].replace("-", "_"))]
+
     def _switches(self):
         """(flag, keyword, help) of the question's options and of the extras it takes."""
         extras = [(f"--{n.replace('_', '-')}", n, e.help) for n, e in EXTRAS.items()]
@@ -154,8 +158,8 @@ class SweepCommand:
             raise UsageError(f"{self.name} needs {problem}")
         checkpoint = check_sweep_paths(args)
         settings = self.settings(args, checkpoint)
-        for flag, _, _ in self.reports:
-            if settings.store is not None and getattr(args, flag[2:].replace("-", "_")):
+        for flag in self._asked_reports(args):
+            if settings.store is not None:
                 raise UsageError(
                     f"{flag} needs the whole result in memory, but a .zarr --out is written "
                     f"chunk by chunk; allowed: an .npz or .nc --out, got {args.out!r}"
@@ -192,7 +196,7 @@ class SweepCommand:
         )
         extra, lines = {}, []
         for flag, _, report in self.reports:
-            if getattr(args, flag[2:].replace("-", "_")):
+            if flag in self._asked_reports(args):
                 key, value, more = report(result)
                 extra[key] = value
                 lines += more

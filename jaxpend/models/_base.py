@@ -42,6 +42,7 @@ __all__ = [
     "DrivenModel",
     "as_parameter",
     "parameter_names",
+    "fixed_parameters",
     "initial_state_names",
     "state_names_of",
     "angles_of",
@@ -137,6 +138,17 @@ def parameter_names(model) -> tuple[str, ...]:
     return tuple(
         field.name for field in dataclasses.fields(model) if not field.metadata.get("static", False)
     )
+
+
+def fixed_parameters(model) -> dict[str, float]:
+    """The parameters with one value for the whole batch, as floats (the others vary
+    per member)."""
+    fixed = {}
+    for name in parameter_names(model):
+        value = np.asarray(getattr(model, name))
+        if value.size == 1:
+            fixed[name] = float(value.reshape(-1)[0])
+    return fixed
 
 
 def state_names_of(model) -> tuple[str, ...]:
