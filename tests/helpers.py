@@ -14,6 +14,14 @@ from scipy.integrate import solve_ivp
 
 PAPER = {"g": 10.0, "L": 10.0, "beta": 0.5, "A": 1.0, "omega": 2.0 / 3.0}
 
+# One short pendulum sweep for the tests whose claim is not the dynamics (files, locks,
+# failures, the command line, the explorer): a sweep over A of at most 16 members (one
+# chunk, padded to 16 on the session's two devices) with these settings and the same
+# observables is one compiled program, so only its first use in a session compiles it.
+# Most of the suite's time is compiling (tests/conftest.py).
+SHORT_SWEEP = {"transient": 20, "samples": 16}
+SHORT_SWEEP_FLAGS = ["--transient", "20", "--samples", "16"]
+
 
 def pendulum_rhs(g=10.0, L=10.0, beta=0.5, A=1.0, omega=2.0 / 3.0):
     def rhs(t, y):

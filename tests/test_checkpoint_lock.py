@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 import pytest
+from helpers import SHORT_SWEEP, SHORT_SWEEP_FLAGS
 
 import jaxpend
 from jaxpend._core.errors import CheckpointBusyError
@@ -26,7 +27,7 @@ store.lock()
 print("locked", flush=True)
 time.sleep(600)
 """
-SWEEP = dict(A=np.linspace(1.3, 1.5, 16), transient=8, samples=4, quiet=True)
+SWEEP = dict(A=np.linspace(1.3, 1.5, 16), **SHORT_SWEEP, quiet=True)
 
 
 @pytest.fixture
@@ -61,7 +62,7 @@ def test_a_second_sweep_on_a_held_checkpoint_is_refused_and_writes_nothing(held,
 def test_the_command_line_names_the_running_process(held, tmp_path, capsys):
     directory, holder = held
     out = tmp_path / "out.npz"
-    argv = ["bifurcation", "--A", "1.3:1.5:16", "--transient", "8", "--samples", "4"]
+    argv = ["bifurcation", "--A", "1.3:1.5:16", *SHORT_SWEEP_FLAGS]
     assert main([*argv, "--quiet", "--out", str(out), "--resume"]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"in use by process {holder.pid}" in err, err

@@ -7,6 +7,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import SHORT_SWEEP
 
 import jaxpend as jp
 from jaxpend._engine.drivers import BIFURCATION
@@ -14,9 +15,9 @@ from jaxpend._engine.questions import plan
 from jaxpend._engine.questions import run as sweep
 from jaxpend.models import as_parameter
 
-# One short configuration for the pendulum's sweeps here, the explorer tests' own
-# (tests/test_explore_api.py): one compiled kernel per observable set serves them all.
-SHORT = {"transient": 20, "samples": 16}
+# The suite's short sweep (helpers.SHORT_SWEEP, the explorer tests' too): one compiled
+# kernel per observable set serves them all.
+SHORT = SHORT_SWEEP
 
 
 def test_lyapunov_comes_from_the_same_pass_as_the_samples():
@@ -159,12 +160,13 @@ def test_an_observable_is_one_class():
 
 
 def test_lyapunov_map_keeps_the_old_keys_and_defaults():
+    # The settings of tests/test_lyapunov.py's command line map (one program for both).
     A, omega = np.linspace(1.3, 1.5, 2), np.linspace(0.6, 0.7, 2)
-    result = jp.lyapunov_map(A=A, omega=omega, periods=40, transient=10)
+    result = jp.lyapunov_map(A=A, omega=omega, periods=300, transient=0, steps_per_period=32)
     arrays = result.arrays()
     for key in ("A", "omega", "lambda_max", "lambda_2", "spectrum", "period", "status"):
         assert key in arrays
-    assert result.options["samples"] == 40  # min(128, periods)
+    assert result.options["samples"] == 128  # min(128, periods)
     np.testing.assert_array_equal(arrays["A"], A)
     np.testing.assert_array_equal(arrays["omega"], omega)
     # The old keys are the spectrum's columns (the spectrum itself is checked against
@@ -177,22 +179,23 @@ def test_lyapunov_map_keeps_the_old_keys_and_defaults():
 
 def test_cli_model_flags(tmp_path, cli):
     # The command line of a model other than the pendulum: its flags, its npz, and
-    # (through the same pass) the Duffing oscillator's trace identity.
+    # (through the same pass) the Duffing oscillator's trace identity. The settings of
+    # the Duffing case above: one compiled program for both.
     out = tmp_path / "d.npz"
     ran = cli(
         [
             "bifurcation", "--model", "duffing", "--gamma", "0.2:0.4:8", "--transient", "20",
-            "--samples", "8", "--lyapunov", "--quiet", "--out", out, "--json",
+            "--samples", "16", "--lyapunov", "--quiet", "--out", out, "--json",
         ]
     )  # fmt: skip
     assert ran.status == 0, ran.err
     data = np.load(out)
-    assert data["x"].shape == (8, 8) and data["gamma"].shape == (8,)
+    assert data["x"].shape == (8, 16) and data["gamma"].shape == (8,)
     assert data["spectrum"].shape == (8, 2) and str(data["model"]) == "Duffing"
     np.testing.assert_allclose(data["spectrum"].sum(-1), -0.3, atol=1e-10)
     # The library's sweep with the same settings: the same bits.
     library = jp.bifurcation(
-        jp.Duffing(), gamma=np.linspace(0.2, 0.4, 8), transient=20, samples=8, lyapunov=True
+        jp.Duffing(), gamma=np.linspace(0.2, 0.4, 8), transient=20, samples=16, lyapunov=True
     )
     np.testing.assert_array_equal(data["x"], library.x)
     np.testing.assert_array_equal(data["spectrum"], library.spectrum)

@@ -25,7 +25,9 @@ needs_extra = pytest.mark.skipif(
 
 FORMATS = ("npz", "nc", "zarr")
 A = np.linspace(1.3, 1.5, 24)
-SMALL = dict(transient=10, samples=8, chunk_size=8)
+# The short lyapunov sweep of tests/test_engine.py (one compiled program for both: at
+# most 16 members a chunk is one padded chunk on the session's two devices).
+SMALL = dict(transient=20, samples=16, chunk_size=8)
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +38,7 @@ def orbit_diagram():
 @needs_extra
 def test_sweep_round_trips_with_its_grid_and_attributes(orbit_diagram, tmp_path):
     ds = round_trip_every_format(orbit_diagram, tmp_path, "sweep")
-    assert dict(ds.sizes) == {"A": 24, "sample": 8, "exponent": 2}
+    assert dict(ds.sizes) == {"A": 24, "sample": 16, "exponent": 2}
     np.testing.assert_array_equal(ds.A.values, A)
     assert ds.A.attrs == {"long_name": "drive amplitude", "units": "rad/s^2"}
     assert ds.theta.dims == ("A", "sample") and ds.theta.attrs["units"] == "rad"
@@ -47,7 +49,7 @@ def test_sweep_round_trips_with_its_grid_and_attributes(orbit_diagram, tmp_path)
         "g": 10.0,
         "solver": "Dopri8",
         "steps_per_period": 32,
-        "transient": 10,
+        "transient": 20,
     }.items():
         assert ds.attrs[name] == value, name
     assert ds.attrs["jaxpend_version"] == jaxpend.__version__
@@ -56,17 +58,22 @@ def test_sweep_round_trips_with_its_grid_and_attributes(orbit_diagram, tmp_path)
 
 @needs_extra
 def test_maps_and_basins_round_trip(tmp_path):
+    # The map of tests/test_lyapunov.py's command line test (one program for both; 12
+    # members in chunks of 8, each padded to 16 as its 6).
     lyap = jaxpend.lyapunov_map(
         A=np.linspace(1.3, 1.5, 4),
-        omega=np.linspace(0.6, 0.7, 4),
-        transient=5,
-        periods=8,
+        omega=np.linspace(0.6, 0.7, 3),
+        transient=0,
+        periods=300,
+        steps_per_period=32,
         chunk_size=8,
     )
     ds = round_trip_every_format(lyap, tmp_path, "lyap")
     assert ds.lambda_2.dims == ("A", "omega") and ds.omega.attrs["units"] == "rad/s"
     np.testing.assert_array_equal(ds.lambda_2.values, ds.spectrum.values[..., 1])
-    basins = jaxpend.basins(theta0=np.linspace(-3, 3, 4), v0=np.linspace(-2, 2, 4), A=1.35, **SMALL)
+    # The grid and settings of tests/test_basins.py (one program for both).
+    grid = dict(theta0=np.linspace(-3, 3, 4), v0=np.linspace(-2, 2, 4), A=1.35)
+    basins = jaxpend.basins(**grid, transient=200, samples=64, chunk_size=8)
     ds = round_trip_every_format(basins, tmp_path, "basins")
     assert ds.label.dims == ("theta0", "v0") and ds.theta0.attrs["long_name"] == "initial angle"
     assert ds.attractor.values.tolist() == list(range(1, len(basins.attractor_period) + 1))
@@ -189,7 +196,7 @@ def test_a_sweep_larger_than_its_memory_streams_into_a_store(tmp_path, monkeypat
     # The settings of `orbit_diagram`: one compiled program serves both.
     grid = dict(A=np.linspace(1.3, 1.5, 256), lyapunov=True, **SMALL)
     reference = jaxpend.bifurcation(**grid)
-    result_bytes = sum(v.nbytes for v in reference.data.values())  # ~48 KB
+    result_bytes = sum(v.nbytes for v in reference.data.values())
     monkeypatch.setattr(memory, "available_host_memory", lambda: result_bytes // 2)
     with pytest.raises(jaxpend.InputError, match="the result would need"):
         jaxpend.bifurcation(**grid)
@@ -235,7 +242,7 @@ def test_a_store_killed_mid_way_resumes_to_the_uninterrupted_result(
         jaxpend.bifurcation(A=A, lyapunov=True, **SMALL, store=path)
     with pytest.raises(jaxpend.CheckpointError, match="differing: kernel"):
         jaxpend.bifurcation(
-            A=A, lyapunov=True, **{**SMALL, "transient": 11}, store=path, resume=True
+            A=A, lyapunov=True, **{**SMALL, "transient": 21}, store=path, resume=True
         )
     resumed = jaxpend.bifurcation(A=A, lyapunov=True, **SMALL, store=path, resume=True)
     assert resumed.complete
@@ -297,7 +304,7 @@ def test_workers_starting_together_make_one_store(orbit_diagram, tmp_path):
 def test_cli_writes_every_format_with_its_command(tmp_path):
     from jaxpend.cli import main
 
-    flags = ["bifurcation", "--A", "1.3:1.5:24", "--transient", "10", "--samples", "8"]
+    flags = ["bifurcation", "--A", "1.3:1.5:24", "--transient", "20", "--samples", "16"]
     flags += ["--lyapunov", "--quiet"]  # the program of `orbit_diagram`
     datasets = {}
     for kind in FORMATS:

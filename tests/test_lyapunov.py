@@ -324,9 +324,11 @@ def test_cli_json_single_point(cli):
     assert abs(sum(summary["spectrum"]) + 0.5) < 1e-9  # trace identity, as above
     assert summary["lambda_max"] == summary["spectrum"][0]
     # The command is `tangent_lyapunov` at its defaults (Dopri8, 32 steps per period):
-    # the same numbers to the last digit.
-    reference = tangent_lyapunov(jaxpend.DampedDrivenPendulum(A=1.35), periods=60, transient=0)
-    assert summary["spectrum"] == np.asarray(reference.exponents).tolist()
+    # the same numbers to the last digit. The initial state as the command's grid hands
+    # it on, a batch of one (the same program, so no second compile).
+    y0 = np.array([[0.5], [0.0]])
+    reference = tangent_lyapunov(jaxpend.DampedDrivenPendulum(A=1.35), y0, periods=60, transient=0)
+    assert summary["spectrum"] == np.asarray(reference.exponents).reshape(-1).tolist()
 
 
 def test_cli_over_a_grid_is_the_lyapunov_map_question(tmp_path, cli):

@@ -38,6 +38,16 @@ def _member():
     return model, jnp.asarray([[0.5], [0.0]])
 
 
+def _cheap_solver():
+    # What is measured is the loop over the periods, the same for every explicit tableau
+    # (`stepping.advance_one_period` writes Dopri8's stages out just as Heun's); Heun's
+    # two stages compile in a fraction of Dopri8's thirteen. The default solver's own
+    # results are checked in tests/test_lyapunov.py.
+    import diffrax
+
+    return diffrax.Heun()
+
+
 def _temp_bytes(function, *args) -> int:
     return jax.jit(function).lower(*args).compile().memory_analysis().temp_size_in_bytes
 
@@ -45,15 +55,13 @@ def _temp_bytes(function, *args) -> int:
 @pytest.mark.parametrize("history", [False, True])
 def test_tangent_lyapunov_memory_does_not_grow_with_the_periods(history):
     from jaxpend._analysis.tangent_lyapunov import _tangent_lyapunov
-    from jaxpend._integration.stepping import DEFAULT_SOLVER
 
     model, y0 = _member()
+    solver = _cheap_solver()
 
     def temp(periods):
         return _temp_bytes(
-            lambda m, y: _tangent_lyapunov(
-                m, y, 2, 200, periods, 1, 0, history, DEFAULT_SOLVER, 32
-            ),
+            lambda m, y: _tangent_lyapunov(m, y, 2, 200, periods, 1, 0, history, solver, 32),
             model,
             y0,
         )
@@ -67,15 +75,15 @@ def test_tangent_lyapunov_memory_does_not_grow_with_the_periods(history):
 
 def test_two_trajectory_memory_does_not_grow_with_the_periods():
     from jaxpend._analysis.two_trajectory import _two_trajectory
-    from jaxpend._integration.stepping import DEFAULT_SOLVER
 
     model, y0 = _member()
     d0 = jnp.asarray(1e-9)
+    solver = _cheap_solver()
 
     def temp(periods):
         return _temp_bytes(
             lambda m, y: _two_trajectory(
-                m, y, periods, 20, d0, d0 * 1e-3, d0 * 1e3, False, True, DEFAULT_SOLVER, 32
+                m, y, periods, 20, d0, d0 * 1e-3, d0 * 1e3, False, True, solver, 32
             ),
             model,
             y0,

@@ -10,7 +10,7 @@ import re
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import run_cli_process
+from helpers import SHORT_SWEEP_FLAGS, run_cli_process
 
 import jaxpend as jp
 from jaxpend._core.status import STATUS_NONFINITE, STATUS_OK
@@ -211,8 +211,9 @@ def test_oversize_api_calls_are_refused_with_the_numbers(call, needle):
         call()
 
 
-# One configuration for every CLI run below, so that they share one compiled kernel.
-BIFURCATION = ["bifurcation", "--transient", "50", "--samples", "16", "--quiet"]
+# One configuration for every CLI run below (the suite's short sweep), so that they
+# share one compiled kernel.
+BIFURCATION = ["bifurcation", *SHORT_SWEEP_FLAGS, "--quiet"]
 
 
 def _arrays(path):
