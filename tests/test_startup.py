@@ -6,55 +6,61 @@ import subprocess
 import sys
 
 import numpy as np
-import pytest
 from helpers import cli_env
 
-PROBE = """
-import sys
+# Each command line in one process, in turn, its stderr caught on its own; what is
+# imported is read after each. Nothing is unloaded between them, so the first line that
+# imports something heavy is the one reported, and every later one would fail too.
+PROBES = """
+import contextlib, io, json, sys
 from jaxpend.cli import main
-try:
-    code = main({argv!r})
-except SystemExit as exit:
-    code = exit.code
-heavy = sorted(m for m in ("jax", "equinox", "diffrax", "optimistix", "lineax") if m in sys.modules)
-print("CODE", code, "HEAVY", ",".join(heavy) or "-")
+for argv in json.loads(sys.argv[1]):
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        try:
+            code = main(argv)
+        except SystemExit as exit:
+            code = exit.code
+    heavy = [m for m in ("jax", "equinox", "diffrax", "optimistix", "lineax") if m in sys.modules]
+    print(json.dumps({"code": code, "heavy": heavy, "stderr": err.getvalue()}))
 """
 
+ANSWERED_WITHOUT_JAX = [
+    (["--help"], 0),
+    (["bifurcation", "--model", "duffing", "--help"], 0),
+    (["lyapunov-map", "--help"], 0),
+    (["bifurcation", "--A", "1.3"], 2),  # no swept flag
+    (["period-map", "--model", "vanderpol", "--omega", "-1:1:3", "--A", "0:1:2"], 2),
+    (["simulate", "--t1", "nan"], 2),
+    (["bifurcation", "--model", "duffing", "--A", "1:2:3"], 2),  # not Duffing's flag
+    (["basins", "--theta0", "-1:1:3", "--A", "1:2:3"], 2),
+]
 
-def _probe(argv):
-    # With this session's compilation cache (a simulate below compiles what the next
-    # test's command line runs); the cache changes nothing that is imported.
+
+def _probes(argvs):
+    """[{code, heavy, stderr}] of each command line, run in turn in one fresh process
+    with this session's compilation cache (which changes nothing that is imported)."""
     done = subprocess.run(
-        [sys.executable, "-c", PROBE.format(argv=argv)],
+        [sys.executable, "-c", PROBES, json.dumps(argvs)],
         capture_output=True,
         text=True,
         env=cli_env(),
         timeout=120,
     )
-    line = [w for w in done.stdout.splitlines() if w.startswith("CODE")][-1]
-    _, code, _, heavy = line.split()
-    return int(code), heavy, done.stderr
+    assert done.returncode == 0, done.stderr
+    answers = [json.loads(line) for line in done.stdout.splitlines()]
+    assert len(answers) == len(argvs), done.stdout
+    return answers
 
 
-@pytest.mark.parametrize(
-    ("argv", "expected"),
-    [
-        (["--help"], 0),
-        (["bifurcation", "--model", "duffing", "--help"], 0),
-        (["lyapunov-map", "--help"], 0),
-        (["bifurcation", "--A", "1.3"], 2),  # no swept flag
-        (["period-map", "--model", "vanderpol", "--omega", "-1:1:3", "--A", "0:1:2"], 2),
-        (["simulate", "--t1", "nan"], 2),
-        (["bifurcation", "--model", "duffing", "--A", "1:2:3"], 2),  # not Duffing's flag
-        (["basins", "--theta0", "-1:1:3", "--A", "1:2:3"], 2),
-    ],
-)
-def test_help_and_argument_errors_import_no_jax(argv, expected):
-    code, heavy, stderr = _probe(argv)
-    assert code == expected, stderr
-    assert heavy == "-", f"{argv} imported {heavy}"
-    if expected == 2:
-        assert stderr.count("\n") == 1 and "Traceback" not in stderr
+def test_help_and_argument_errors_import_no_jax():
+    answers = _probes([argv for argv, _ in ANSWERED_WITHOUT_JAX])
+    for (argv, expected), answer in zip(ANSWERED_WITHOUT_JAX, answers, strict=True):
+        assert answer["code"] == expected, (argv, answer["stderr"])
+        assert answer["heavy"] == [], f"{argv} imported {answer['heavy']}"
+        if expected == 2:
+            stderr = answer["stderr"]
+            assert stderr.count("\n") == 1 and "Traceback" not in stderr, (argv, stderr)
 
 
 def test_import_jaxpend_is_lazy_and_switches_on_float64():
@@ -88,21 +94,22 @@ def test_the_catalog_reads_what_the_classes_say():
 
 def test_simulate_at_default_settings_imports_no_diffrax(tmp_path):
     """The default path (constant steps, Dopri8) needs none of diffrax, optimistix or
-    lineax; an adaptive run does (its controller is diffrax's)."""
+    lineax; an adaptive run, after it in the same process, does (its controller is
+    diffrax's)."""
     out = str(tmp_path / "s.npz")
     default = ["simulate", "--A", "1.3:1.4:3", "--t1", "5", "--n-save", "4", "--out", out]
-    code, heavy, stderr = _probe(default)
-    assert code == 0, stderr
+    first, adaptive = _probes([default, [*default, "--rtol", "1e-8"]])
+    assert first["code"] == 0, first["stderr"]
+    heavy = first["heavy"]
     assert "jax" in heavy and "diffrax" not in heavy and "optimistix" not in heavy, heavy
     assert "lineax" not in heavy
-    code, heavy, stderr = _probe([*default, "--rtol", "1e-8"])
-    assert code == 0, stderr
-    assert "diffrax" in heavy
+    assert adaptive["code"] == 0, adaptive["stderr"]
+    assert "diffrax" in adaptive["heavy"]
 
 
 def test_the_command_exits_quickly_with_its_output_and_files_complete(tmp_path):
-    """`python -m jaxpend` skips the interpreter's teardown (`cli.entry_point`): what the
-    command prints and writes must still be all there, with the right exit status."""
+    """`python -m jaxpend` as a user runs it: what the command prints and writes is all
+    there when the process has ended, with the right exit status."""
     out = tmp_path / "s.npz"
     command = [sys.executable, "-m", "jaxpend", "simulate", "--A", "1.3:1.4:3", "--t1", "5"]
     done = subprocess.run(
