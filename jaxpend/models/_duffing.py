@@ -3,16 +3,16 @@
 from typing import ClassVar
 
 import equinox as eqx
-import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._numerics.sin import cos
-from ._base import DrivenModel, as_parameter
+from ._base import as_parameter
+from ._second_order import SecondOrderModel
 
 __all__ = ["Duffing"]
 
 
-class Duffing(DrivenModel):
+class Duffing(SecondOrderModel):
     """The forced Duffing oscillator
 
         x'' + delta x' + alpha x + beta x^3 = gamma cos(omega t).
@@ -51,9 +51,7 @@ class Duffing(DrivenModel):
         "v": "velocity, m/s",
     }
 
-    def __call__(self, t, y: Float[Array, "2 *batch"], args=None) -> Float[Array, "2 *batch"]:  # noqa: F821 (jaxtyping shape)
-        x, v = y[0], y[1]
-        dv_dt = (
+    def acceleration(self, t, x, v):
+        return (
             -self.delta * v - self.alpha * x - self.beta * x**3 + self.gamma * cos(self.omega * t)
         )
-        return jnp.stack(jnp.broadcast_arrays(v, dv_dt))

@@ -3,16 +3,16 @@
 from typing import ClassVar
 
 import equinox as eqx
-import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._numerics.sin import cos, sin
-from ._base import DrivenModel, as_parameter
+from ._base import as_parameter
+from ._second_order import SecondOrderModel
 
 __all__ = ["ParametricPendulum"]
 
 
-class ParametricPendulum(DrivenModel):
+class ParametricPendulum(SecondOrderModel):
     """A pendulum whose pivot moves vertically, y_pivot = a cos(omega t):
 
         theta'' + beta theta' + (g - a omega^2 cos(omega t)) / L sin(theta) = 0,
@@ -54,8 +54,6 @@ class ParametricPendulum(DrivenModel):
         "v": "angular velocity, rad/s",
     }
 
-    def __call__(self, t, y: Float[Array, "2 *batch"], args=None) -> Float[Array, "2 *batch"]:  # noqa: F821 (jaxtyping shape)
-        theta, v = y[0], y[1]
+    def acceleration(self, t, theta, v):
         gravity = (self.g - self.a * self.omega**2 * cos(self.omega * t)) / self.L
-        dv_dt = -self.beta * v - gravity * sin(theta)
-        return jnp.stack(jnp.broadcast_arrays(v, dv_dt))
+        return -self.beta * v - gravity * sin(theta)

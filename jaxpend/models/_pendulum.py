@@ -3,16 +3,16 @@
 from typing import ClassVar
 
 import equinox as eqx
-import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._numerics.sin import sin
-from ._base import DrivenModel, as_parameter
+from ._base import as_parameter
+from ._second_order import SecondOrderModel
 
 __all__ = ["DampedDrivenPendulum"]
 
 
-class DampedDrivenPendulum(DrivenModel):
+class DampedDrivenPendulum(SecondOrderModel):
     """The damped driven pendulum of the paper's equation (4):
 
         theta'' = -(g/L) sin(theta) - beta theta' + A sin(omega t).
@@ -49,10 +49,8 @@ class DampedDrivenPendulum(DrivenModel):
         "v": "angular velocity, rad/s",
     }
 
-    def __call__(self, t, y: Float[Array, "2 *batch"], args=None) -> Float[Array, "2 *batch"]:  # noqa: F821 (jaxtyping shape)
-        theta, dtheta_dt = y[0], y[1]
-        # Equation (4) of the paper, as a first-order system.
-        d2theta_dt2 = (
+    def acceleration(self, t, theta, dtheta_dt):
+        # Equation (4) of the paper.
+        return (
             -(self.g / self.L) * sin(theta) - self.beta * dtheta_dt + self.A * sin(self.omega * t)
         )
-        return jnp.stack(jnp.broadcast_arrays(dtheta_dt, d2theta_dt2))

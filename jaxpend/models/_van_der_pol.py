@@ -3,16 +3,16 @@
 from typing import ClassVar
 
 import equinox as eqx
-import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._numerics.sin import sin
-from ._base import DrivenModel, as_parameter
+from ._base import as_parameter
+from ._second_order import SecondOrderModel
 
 __all__ = ["VanDerPol"]
 
 
-class VanDerPol(DrivenModel):
+class VanDerPol(SecondOrderModel):
     """The forced van der Pol oscillator
 
         x'' - mu (1 - x^2) x' + x = A sin(omega t).
@@ -45,7 +45,5 @@ class VanDerPol(DrivenModel):
         "v": "velocity",
     }
 
-    def __call__(self, t, y: Float[Array, "2 *batch"], args=None) -> Float[Array, "2 *batch"]:  # noqa: F821 (jaxtyping shape)
-        x, v = y[0], y[1]
-        dv_dt = self.mu * (1 - x**2) * v - x + self.A * sin(self.omega * t)
-        return jnp.stack(jnp.broadcast_arrays(v, dv_dt))
+    def acceleration(self, t, x, v):
+        return self.mu * (1 - x**2) * v - x + self.A * sin(self.omega * t)
