@@ -19,12 +19,15 @@ superseded only before it starts or once it ends.
 
 import dataclasses
 import math
+from typing import ClassVar
 
 import numpy as np
 
 from .._core.errors import InputError
 from . import _engine
 from ._requests import (
+    GridRequest,
+    LineRequest,
     _checked,
     _choice,
     _fixed,
@@ -32,7 +35,6 @@ from ._requests import (
     _model,
     _number,
     parse_query,
-    request_key,
 )
 
 __all__ = [
@@ -97,40 +99,22 @@ DEFAULT_ATTRACTOR_VIEWS = {
 
 
 @dataclasses.dataclass(frozen=True)
-class BasinsRequest:
+class BasinsRequest(GridRequest):
     """Basins by attractor: `axis_y` (rows) against `axis_x` (columns), both
     initial-state names; `fixed` every other field and initial-state value."""
 
-    model: str
-    axis_x: str
-    x_lo: float
-    x_hi: float
-    nx: int
-    axis_y: str
-    y_lo: float
-    y_hi: float
-    ny: int
-    fixed: dict
+    kind: ClassVar[str] = "basins"
+
     max_periods: int
-
-    @property
-    def members(self) -> int:
-        return self.nx * self.ny
-
-    def key(self):
-        return request_key("basins", self)
 
 
 @dataclasses.dataclass(frozen=True)
-class FractionsRequest:
+class FractionsRequest(LineRequest):
     """Basin fractions over parameter `axis` in [lo, hi] at n values, from `samples`
     random initial states (`seed`) uniform in `box` {initial-state name: (lo, hi)}."""
 
-    model: str
-    axis: str
-    lo: float
-    hi: float
-    n: int
+    kind: ClassVar[str] = "fractions"
+
     box: dict
     samples: int
     seed: int
@@ -141,9 +125,6 @@ class FractionsRequest:
     @property
     def members(self) -> int:
         return self.n * self.samples
-
-    def key(self):
-        return request_key("fractions", self)
 
 
 def _range(query: dict, name: str, lo_key: str, hi_key: str) -> tuple[float, float]:
@@ -261,9 +242,9 @@ def basins(request: BasinsRequest):
     return _engine.attractor_basins(
         request.model,
         request.axis_x,
-        np.linspace(request.x_lo, request.x_hi, request.nx),
+        request.xs(),
         request.axis_y,
-        np.linspace(request.y_lo, request.y_hi, request.ny),
+        request.ys(),
         request.fixed,
         max_periods=request.max_periods,
     )
@@ -274,7 +255,7 @@ def fractions(request: FractionsRequest):
     return _engine.attractor_fractions(
         request.model,
         request.axis,
-        np.linspace(request.lo, request.hi, request.n),
+        request.values(),
         request.box,
         request.fixed,
         samples=request.samples,

@@ -10,7 +10,10 @@ with HTTP 400 and the page shows it).
 
 import dataclasses
 import math
+from typing import ClassVar
 from urllib.parse import parse_qsl
+
+import numpy as np
 
 from .._core.errors import InputError
 from . import _engine
@@ -167,14 +170,36 @@ def request_key(kind: str, request) -> tuple:
 
 
 @dataclasses.dataclass(frozen=True)
-class OrbitRequest:
-    """An orbit diagram: `component`'s samples against `axis` in [lo, hi] at n values."""
+class CachedRequest:
+    """A request whose result is cached under `key()`: its `kind` and every field."""
+
+    kind: ClassVar[str]
+
+    def key(self) -> tuple:
+        return request_key(self.kind, self)
+
+
+@dataclasses.dataclass(frozen=True)
+class LineRequest(CachedRequest):
+    """A view along one name of `model`: `axis` at `n` values in [lo, hi]. The orbit
+    diagram and the basin fractions are ones."""
 
     model: str
     axis: str
     lo: float
     hi: float
     n: int
+
+    def values(self) -> np.ndarray:
+        return np.linspace(self.lo, self.hi, self.n)
+
+
+@dataclasses.dataclass(frozen=True)
+class OrbitRequest(LineRequest):
+    """An orbit diagram: `component`'s samples against `axis` in [lo, hi] at n values."""
+
+    kind: ClassVar[str] = "orbit"
+
     component: str
     fixed: dict
     transient: int
@@ -184,13 +209,12 @@ class OrbitRequest:
     ylo: float | None
     yhi: float | None
 
-    def key(self):
-        return request_key("orbit", self)
-
 
 @dataclasses.dataclass(frozen=True)
-class MapRequest:
-    """A two-parameter map: `axis_y` (rows) against `axis_x` (columns)."""
+class GridRequest(CachedRequest):
+    """A view over a grid of two names: `axis_y` (rows, `ny` values in [y_lo, y_hi])
+    against `axis_x` (columns, `nx` in [x_lo, x_hi]); `fixed` every other field and
+    initial-state value. The two-parameter map and the basins view are ones."""
 
     model: str
     axis_x: str
@@ -202,12 +226,27 @@ class MapRequest:
     y_hi: float
     ny: int
     fixed: dict
+
+    @property
+    def members(self) -> int:
+        return self.nx * self.ny
+
+    def xs(self) -> np.ndarray:
+        return np.linspace(self.x_lo, self.x_hi, self.nx)
+
+    def ys(self) -> np.ndarray:
+        return np.linspace(self.y_lo, self.y_hi, self.ny)
+
+
+@dataclasses.dataclass(frozen=True)
+class MapRequest(GridRequest):
+    """A two-parameter map: `axis_y` (rows) against `axis_x` (columns)."""
+
+    kind: ClassVar[str] = "map"
+
     transient: int
     samples: int
     lyapunov: bool
-
-    def key(self):
-        return request_key("map", self)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -89,11 +89,50 @@ class Service:
         """The orbit diagram's arrays (CLI keys), computed chunk by chunk."""
         n_state = len(_engine.catalog()[request.model]["state_names"])
         _engine.check_window_fits(request.n, request.samples, n_state, keep_samples=True)
-        values = np.linspace(request.lo, request.hi, request.n)
+        values = request.values()
         # A window smaller than a chunk is one chunk of its own size (rounded up to 16),
         # not padded to a whole one: windows of one size share one program either way.
         chunks = _chunks(values, min(self.orbit_chunk, -(-request.n // 16) * 16))
-        generation = self._begin("orbit", request.n)
+        return self._in_chunks(
+            "orbit",
+            request,
+            chunks,
+            lambda part: (_engine.orbit_chunk, request.model, request.axis, part, request.fixed),
+            total=request.n,
+            members_per_value=1,
+            assemble=lambda parts, counts: _assemble(parts, counts, len(parts[0][request.axis])),
+        )
+
+    def map(self, request: MapRequest) -> dict:
+        """The map's arrays (CLI keys, rows = axis_y), computed a block of rows at a time."""
+        _engine.check_window_fits(request.nx * request.ny, request.samples, 0, keep_samples=False)
+        ys, xs = request.ys(), request.xs()
+        rows = min(max(1, -(-self.map_chunk // request.nx)), request.ny)
+        return self._in_chunks(
+            "map",
+            request,
+            _chunks(ys, rows),
+            lambda part: (
+                _engine.map_chunk,
+                request.model,
+                request.axis_y,
+                part,
+                request.axis_x,
+                xs,
+                request.fixed,
+            ),
+            total=request.members,
+            members_per_value=request.nx,
+            assemble=lambda parts, counts: _assemble(parts, counts, rows, keep={request.axis_x}),
+        )
+
+    def _in_chunks(self, view, request, chunks, call, *, total, members_per_value, assemble):
+        """A window's arrays: the library call `call(part)` (function, then positional
+        arguments) with the request's sweep options, for each (part, used) of `chunks`,
+        progress counted up to `total` (`members_per_value` a value) and a newer view
+        checked for between chunks; the parts joined by `assemble(parts, counts)` and
+        remembered."""
+        generation = self._begin(view, total)
         try:
             parts, counts, done = [], [], 0
             for part, used in chunks:
@@ -101,55 +140,16 @@ class Service:
                 parts.append(
                     self._call(
                         generation,
-                        _engine.orbit_chunk,
-                        request.model,
-                        request.axis,
-                        part,
-                        request.fixed,
+                        *call(part),
                         transient=request.transient,
                         samples=request.samples,
                         lyapunov=request.lyapunov,
                     )
                 )
                 counts.append(used)
-                done += used
+                done += used * members_per_value
                 self._step(generation, done)
-            arrays = _assemble(parts, counts, len(parts[0][request.axis]))
-        finally:
-            self._end(generation)
-        self._remember(request.key(), arrays)
-        return arrays
-
-    def map(self, request: MapRequest) -> dict:
-        """The map's arrays (CLI keys, rows = axis_y), computed a block of rows at a time."""
-        _engine.check_window_fits(request.nx * request.ny, request.samples, 0, keep_samples=False)
-        ys = np.linspace(request.y_lo, request.y_hi, request.ny)
-        xs = np.linspace(request.x_lo, request.x_hi, request.nx)
-        rows = min(max(1, -(-self.map_chunk // request.nx)), request.ny)
-        generation = self._begin("map", request.nx * request.ny)
-        try:
-            parts, counts, done = [], [], 0
-            for part, used in _chunks(ys, rows):
-                self._step(generation, done)
-                parts.append(
-                    self._call(
-                        generation,
-                        _engine.map_chunk,
-                        request.model,
-                        request.axis_y,
-                        part,
-                        request.axis_x,
-                        xs,
-                        request.fixed,
-                        transient=request.transient,
-                        samples=request.samples,
-                        lyapunov=request.lyapunov,
-                    )
-                )
-                counts.append(used)
-                done += used * request.nx
-                self._step(generation, done)
-            arrays = _assemble(parts, counts, rows, keep={request.axis_x})
+            arrays = assemble(parts, counts)
         finally:
             self._end(generation)
         self._remember(request.key(), arrays)
