@@ -21,7 +21,7 @@ from .._core.errors import InputError
 from .._core.precision import resolve_dtype
 from .._core.status import mask_failed, status_of
 from .._integration.one_pass import PassCarry, PassPlan
-from .._integration.settings import PassSettings
+from .._integration.settings import PassSettings, ReadsPassSettings
 from ..models import cast_model
 from ..models._base import angles_of, state_names_of
 from .observables import Lyapunov, Observable
@@ -31,7 +31,7 @@ __all__ = ["SweepKernel"]
 
 
 @dataclasses.dataclass(frozen=True)
-class SweepKernel:
+class SweepKernel(ReadsPassSettings):
     """`kernel(model, y0) -> {name: (n, *trailing)}` for a chunk of n members.
 
     - `observables`: a tuple of `Observable`s, computed from one pass.
@@ -72,18 +72,6 @@ class SweepKernel:
             )
         resolve_dtype(self.precision)
         self.tangents  # noqa: B018 (validates k against the state's dimension)
-
-    @property
-    def samples(self) -> int:
-        return self.settings.samples
-
-    @property
-    def periods(self) -> int:
-        return self.settings.periods
-
-    @property
-    def precision(self) -> str:
-        return self.settings.precision
 
     @property
     def dtype(self):

@@ -16,7 +16,7 @@ from collections.abc import Mapping
 from .._core.defaults import MAX_PERIOD
 from .._core.errors import InputError
 from .._core.options import check_options, is_integer, is_number, option, option_fields
-from .._integration.settings import PassSettings
+from .._integration.settings import PERIODS_HELP, PassSettings
 
 __all__ = ["SweepSettings", "SweepOptions", "default_period_tol", "parse_worker"]
 
@@ -76,12 +76,7 @@ class SweepSettings(PassSettings):
     """
 
     samples: int = option(200, "states kept, one per drive period", minimum=2)
-    periods: int | None = option(
-        None,
-        "drive periods of the recorded window, over which Lyapunov exponents are "
-        "averaged (default: the samples)",
-        minimum=2,
-    )
+    periods: int | None = option(None, PERIODS_HELP, minimum=2)
     tol: float | None = option(
         None, "period-detection tolerance (default 1e-6 in float64, 1e-4 in float32)", metavar="X"
     )
@@ -160,16 +155,11 @@ class SweepSettings(PassSettings):
 
     def execution(self) -> dict:
         """The keywords of `run_sweep` that say how the sweep runs."""
-        return {
-            "chunk_size": self.chunk_size,
-            "memory_fraction": self.memory_fraction,
-            "checkpoint": self.checkpoint,
-            "resume": self.resume,
-            "quiet": self.quiet,
-            "store": self.store,
-            "worker": self.worker,
-        }
+        return {name: getattr(self, name) for name in _EXECUTION}
 
+
+# The settings that say how a sweep runs, in `run_sweep`'s order; never what it computes.
+_EXECUTION = ("chunk_size", "memory_fraction", "checkpoint", "resume", "quiet", "store", "worker")
 
 # The name of this record before it carried the resolved settings (one release).
 SweepOptions = SweepSettings

@@ -41,7 +41,7 @@ from jaxtyping import Array, Bool, Float, Int
 from .._numerics.gram_schmidt import gram_schmidt, initial_tangents
 from .._numerics.runge_kutta import VectorFieldTerm
 from .blocks import FLAT, AutoSchedule, BlockSchedule, advance_in_blocks
-from .settings import PassSettings
+from .settings import PassSettings, ReadsPassSettings
 from .stepping import PhaseTime, advance_one_period
 from .tangent import Tangent
 
@@ -110,7 +110,7 @@ def _period_terms(model, y, k):
 
 
 @dataclasses.dataclass(frozen=True)
-class PassPlan:
+class PassPlan(ReadsPassSettings):
     """One pass: its `settings` (`PassSettings`: transient, window, samples, method),
     what the model and the observables add to them, and its four steps (module
     docstring).
@@ -131,18 +131,6 @@ class PassPlan:
     # `schedule_for` picks for the batch, the backend and every local device, as the
     # sweep engine shards a chunk; the arithmetic of each member is the same either way.
     schedule: BlockSchedule | AutoSchedule = AutoSchedule()
-
-    @property
-    def transient(self) -> int:
-        return self.settings.transient
-
-    @property
-    def periods(self) -> int:
-        return self.settings.periods
-
-    @property
-    def samples(self) -> int:
-        return self.settings.samples
 
     @property
     def window_loop(self) -> int:

@@ -17,6 +17,13 @@ from .._core.options import check_options, option
 __all__ = ["PassSettings"]
 
 
+# `periods`' help, also that of a sweep's own `periods` (which asks for two at least).
+PERIODS_HELP = (
+    "drive periods of the recorded window, over which Lyapunov exponents are averaged "
+    "(default: the samples)"
+)
+
+
 @dataclasses.dataclass(frozen=True)
 class PassSettings:
     """The settings of one integration pass.
@@ -36,12 +43,7 @@ class PassSettings:
 
     transient: int = option(300, "drive periods discarded first", minimum=0)
     samples: int = option(200, "states kept, one per drive period", minimum=0)
-    periods: int | None = option(
-        None,
-        "drive periods of the recorded window, over which Lyapunov exponents are "
-        "averaged (default: the samples)",
-        minimum=1,
-    )
+    periods: int | None = option(None, PERIODS_HELP, minimum=1)
     steps_per_period: int = option(
         DEFAULT_STEPS_PER_PERIOD, "fixed steps per drive period", minimum=1
     )
@@ -82,11 +84,21 @@ class PassSettings:
 
     def describe(self) -> dict:
         """Everything here that determines the results, as plain values."""
-        return {
-            "transient": self.transient,
-            "periods": self.periods,
-            "samples": self.samples,
-            "steps_per_period": self.steps_per_period,
-            "precision": self.precision,
-            "solver": "Dopri8" if self.solver is None else type(self.solver).__name__,
-        }
+        counts = ("transient", "periods", "samples", "steps_per_period", "precision")
+        solver = "Dopri8" if self.solver is None else type(self.solver).__name__
+        return {**{name: getattr(self, name) for name in counts}, "solver": solver}
+
+
+def _through_settings(name: str) -> property:
+    return property(lambda self: getattr(self.settings, name), doc=f"`settings.{name}`")
+
+
+class ReadsPassSettings:
+    """Mixed into a record with a `settings` field (a `PassSettings`, or a sweep's
+    settings, which hold its fields): the pass's counts and precision read through it,
+    so that they are written in one place."""
+
+    transient = _through_settings("transient")
+    periods = _through_settings("periods")
+    samples = _through_settings("samples")
+    precision = _through_settings("precision")
