@@ -78,18 +78,18 @@ class _Values(OrderedValues):
         super().__call__(parser, namespace, text, option_string)
 
 
+_HELP = "attractors found from many initial states, basin fractions, continuation"
+# argparse folds the white space of a description, so it is written as the prose it is.
+_DESCRIPTION = """The distinct attractors reached from a batch of initial states: periodic
+ones by their cycle, chaotic or quasi-periodic ones by the cells of a coarse grid over the
+section their samples visit (docs/attractors.md). Members stop as soon as they reach a known
+attractor. Initial states: a grid (--x0 -1:1:400 --v0 -0.5:1:400) or --samples N uniform in
+a box (--x0 -1:1 --v0 -0.5:1). A parameter range (--gamma 0.1:0.4:100) continues the
+attractors over it, matched across values."""
+
+
 def add_parser(subparsers, model_name):
-    parser = subparsers.add_parser(
-        "attractors",
-        help="attractors found from many initial states, basin fractions, continuation",
-        description="The distinct attractors reached from a batch of initial states: "
-        "periodic ones by their cycle, chaotic or quasi-periodic ones by the cells of a "
-        "coarse grid over the section their samples visit (docs/attractors.md). Members "
-        "stop as soon as they reach a known attractor. Initial states: a grid "
-        "(--x0 -1:1:400 --v0 -0.5:1:400) or --samples N uniform in a box (--x0 -1:1 "
-        "--v0 -0.5:1). A parameter range (--gamma 0.1:0.4:100) continues the "
-        "attractors over it, matched across values.",
-    )
+    parser = subparsers.add_parser("attractors", help=_HELP, description=_DESCRIPTION)
     add_model_flags(parser, model_name, action=_Values)
     group = parser.add_argument_group("attractors")
     group.add_argument(

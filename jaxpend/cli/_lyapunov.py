@@ -30,17 +30,17 @@ from ._common import (
 METHODS = ("tangent", "two-trajectory", "paper")
 
 
+_HELP = "Lyapunov exponents (tangent space, two-trajectory, or the paper's fit)"
+# argparse folds the white space of a description, so it is written as the prose it is.
+_DESCRIPTION = """Lyapunov exponents of the model (--model, default the pendulum), one value
+per grid point. tangent: the spectrum from the variational equations (Benettin et al. 1980);
+two-trajectory: lambda_max from a renormalised pair (ChaosTools' lyapunov); paper (pendulum
+only): the paper's literal eps = 2.22e-16 pair and a straight-line fit. Range flags
+(START:STOP:NUM) print a table, or write an npz with --out."""
+
+
 def add_parser(subparsers, model_name):
-    parser = subparsers.add_parser(
-        "lyapunov",
-        help="Lyapunov exponents (tangent space, two-trajectory, or the paper's fit)",
-        description="Lyapunov exponents of the model (--model, default the pendulum), one "
-        "value per grid point. tangent: the spectrum from the variational equations "
-        "(Benettin et al. 1980); two-trajectory: lambda_max from a renormalised pair "
-        "(ChaosTools' lyapunov); paper (pendulum only): the paper's literal eps = 2.22e-16 "
-        "pair and a straight-line fit. Range flags (START:STOP:NUM) print a table, or write an npz "
-        "with --out.",
-    )
+    parser = subparsers.add_parser("lyapunov", help=_HELP, description=_DESCRIPTION)
     add_model_flags(parser, model_name)
     add_option_flags(parser, ["periods", "transient"], {"periods": 2000, "transient": 200})
     parser.add_argument(

@@ -18,18 +18,19 @@ from ._common import (
 __all__ = ["add_parser", "run", "model_at", "require_float64_flag"]
 
 
+_HELP = "periodic orbits by Newton's method on the stroboscopic map, with multipliers"
+# argparse folds the white space of a description, so it is written as the prose it is.
+_DESCRIPTION = """Every periodic orbit of period 1..--max-period that Newton's method on the
+stroboscopic map P^p finds from a grid of seeds over the state space and the attractors they
+reach, at one parameter point: its minimal period, winding, state at t = 0, Floquet
+multipliers (eigenvalues of D P^p, by autodiff through the integrator) and stability
+(docs/orbits.md). Float64 only."""
+
+
 def add_parser(subparsers, model_name):
     from ..models._catalog import model_info
 
-    parser = subparsers.add_parser(
-        "orbits",
-        help="periodic orbits by Newton's method on the stroboscopic map, with multipliers",
-        description="Every periodic orbit of period 1..--max-period that Newton's method on "
-        "the stroboscopic map P^p finds from a grid of seeds over the state space and the "
-        "attractors they reach, at one parameter point: its minimal period, winding, state "
-        "at t = 0, Floquet multipliers (eigenvalues of D P^p, by autodiff through the "
-        "integrator) and stability (docs/orbits.md). Float64 only.",
-    )
+    parser = subparsers.add_parser("orbits", help=_HELP, description=_DESCRIPTION)
     add_model_flags(parser, model_name, exclude=model_info(model_name).initial_state_names)
     add_option_flags(
         parser,

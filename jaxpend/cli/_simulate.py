@@ -18,15 +18,15 @@ from ._common import (
     print_json,
 )
 
+_HELP = "integrate trajectories and save them (npz)"
+# argparse folds the white space of a description, so it is written as the prose it is.
+_DESCRIPTION = """Integrate the model (--model, default the pendulum) over a grid of
+parameters and initial states. Writes ts (n_save,), ys (*grid, n_save, n) and the parameter
+values."""
+
 
 def add_parser(subparsers, model_name):
-    parser = subparsers.add_parser(
-        "simulate",
-        help="integrate trajectories and save them (npz)",
-        description="Integrate the model (--model, default the pendulum) over a grid of "
-        "parameters and initial states. Writes ts (n_save,), ys (*grid, n_save, n) and the "
-        "parameter values.",
-    )
+    parser = subparsers.add_parser("simulate", help=_HELP, description=_DESCRIPTION)
     add_model_flags(parser, model_name)
     parser.add_argument("--t0", type=float, default=0.0, help="start time, s (default 0)")
     parser.add_argument("--t1", type=float, default=200.0, help="end time, s (default 200)")
