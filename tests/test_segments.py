@@ -14,6 +14,7 @@ import subprocess
 import sys
 import warnings
 
+import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -26,11 +27,11 @@ import jaxpend._engine.progress as progress_module
 from jaxpend import DampedDrivenPendulum
 from jaxpend._integration.one_pass import PassPlan, integrate_pass
 from jaxpend._integration.settings import PassSettings
-from jaxpend._integration.stepping import DEFAULT_SOLVER
 from jaxpend.models._base import angles_of
 
 A_VALUES = np.linspace(1.40, 1.48, 8)
-# 41 + 23 periods: no segment length used below (5, 7, 13) divides either.
+# 41 + 23 periods: no segment length used below (3, 5, 7, 13) divides either, nor the
+# 22 periods of the window's loop without tangents (the last period is `finish`'s).
 SETTINGS = dict(transient=41, samples=10, periods=23)
 
 
@@ -49,7 +50,11 @@ def _cuts(length: int, every: int):
 def test_pass_with_history_in_segments_is_the_one_program_pass_bit_for_bit():
     # The history is a pass option the sweeps do not use (`tangent_lyapunov` does), so
     # it is tested on the pass itself. Renormalising every 3 periods, cuts every 5
-    # periods fall between renormalisations.
+    # periods fall between renormalisations. Where the loops are cut does not depend
+    # on the method, so Heun steps here (2 stages: its programs compile about three times
+    # faster than Dopri8's). The default Dopri8 in segments, tangents included, is
+    # test_sweep_in_segments_is_the_one_program_sweep_bit_for_bit[lyapunov-map].
+    heun = diffrax.Heun()
     model = DampedDrivenPendulum(A=jnp.asarray(A_VALUES))
     y0 = jnp.stack([jnp.full(8, 0.5), jnp.zeros(8)])
     settings = dict(
@@ -57,14 +62,14 @@ def test_pass_with_history_in_segments_is_the_one_program_pass_bit_for_bit():
         transient=41,
         periods=24,  # a multiple of renormalize_every, as the pass requires
         samples=10,
-        solver=DEFAULT_SOLVER,
+        solver=heun,
         steps_per_period=32,
         k=2,
         renormalize_every=3,
         history=True,
     )
     pass_settings = PassSettings(
-        transient=41, periods=24, samples=10, steps_per_period=32, solver=DEFAULT_SOLVER
+        transient=41, periods=24, samples=10, steps_per_period=32, solver=heun
     )
     plan = PassPlan(pass_settings, angles_of(model), k=2, renormalize_every=3, history=True)
     whole = jax.jit(lambda model, y0: integrate_pass(model, y0, **settings))(model, y0)
@@ -107,10 +112,13 @@ def segments(monkeypatch):
     return cut_every
 
 
-# The drivers' keywords: the orbit diagram, the period map, the Lyapunov map.
+# The drivers' keywords: the orbit diagram and the Lyapunov map. Between them they cover
+# the period map's kernel too, which is the orbit diagram's without its samples as
+# outputs: the bifurcation case segments the pass without tangents and finishes
+# `Period` on it; the Lyapunov map's is a grid of two parameters (omega per member,
+# split over the devices with the batch, as in a period map).
 SWEEPS = {
     "bifurcation": (jaxpend.bifurcation, dict(A=A_VALUES, **SETTINGS)),
-    "period-map": (jaxpend.period_map, dict(A=A_VALUES[:4], omega=[0.6, 0.7], **SETTINGS)),
     "lyapunov-map": (
         jaxpend.lyapunov_map,
         dict(A=A_VALUES[:4], omega=[0.6, 0.7], keep_samples=True, **SETTINGS),
@@ -133,11 +141,12 @@ def test_sweep_in_segments_is_the_one_program_sweep_bit_for_bit(name, segments, 
 
 
 def test_progress_moves_within_one_chunk_with_the_time_left(segments, capsys):
-    # One chunk of 8 members, 400 periods of transient, in segments of 9 periods.
-    cuts = segments(9)
-    jaxpend.bifurcation(A=A_VALUES, transient=400, samples=4, quiet=False)
+    # One chunk of 8 members, the orbit diagram above (its compiled segments), in
+    # segments of 3 periods: 14 of the transient's 41 periods, 8 of the window's 22.
+    cuts = segments(3)
+    jaxpend.bifurcation(A=A_VALUES, **SETTINGS, quiet=False)
     lines = capsys.readouterr().err.splitlines()
-    assert len(cuts) == 45 + 1 and lines[-1].startswith("bifurcation: 8/8 points (100%)")
+    assert len(cuts) == 14 + 8 and lines[-1].startswith("bifurcation: 8/8 points (100%)")
     shares = [float(line.split("(")[1].split("%")[0]) for line in lines[:-1]]
     # A report per segment but the last (which `collect` waits for), each further on,
     # with a time left.
