@@ -131,7 +131,12 @@ def test_turning_back_is_reported():
     # at the upper fold onto the large-amplitude branch and leaves the range at the
     # start: an incomplete branch with a message that says so, the part found kept.
     model = jaxpend.Duffing(alpha=1.0, beta=1.0, delta=0.2, gamma=1.0, omega=2.0)
-    search = find_orbits(model, 1, seeds=16, solver=TSIT5)
+    # Eight seeds on a grid find all three orbits (small, middle, large); eight, like the
+    # one seed above, is one compiled size of the search (`shooting.bucket`), so the two
+    # tests share its programs.
+    seeds = np.stack(np.meshgrid([-1.0, 0.0, 1.0, 2.0], [0.0, 3.0], indexing="ij"), -1)
+    search = find_orbits(model, 1, seeds=seeds.reshape(8, 2), solver=TSIT5)
+    assert len(search.orbits) == 3
     middle = [o for o in search.orbits if not o.stable]
     assert len(middle) == 1
     branch = continue_orbit(model, middle[0], "omega", 2.5, max_points=300, solver=TSIT5)
@@ -144,9 +149,13 @@ def test_neimark_sacker_of_the_forced_van_der_pol():
     # Forced off resonance (omega = 1.5), the van der Pol oscillator's entrained orbit
     # loses stability as A decreases through a complex pair of multipliers crossing
     # the unit circle: det(M) - 1 changes sign with the pair complex.
+    # The start: the stable period-1 orbit at A = 3 (the only one that
+    # find_orbits(model, 1, seeds=16, solver=TSIT5) finds), given as a state, as ORBIT_140
+    # is: the search's programs for this model would be compiled for this test alone.
     model = jaxpend.VanDerPol(mu=1.0, A=3.0, omega=1.5)
-    (orbit,) = [o for o in find_orbits(model, 1, seeds=16, solver=TSIT5).orbits if o.stable]
-    branch = continue_orbit(model, orbit, "A", 1.5, max_points=100, solver=TSIT5)
+    start = np.array([-0.1433969021, -3.577327464])
+    branch = continue_orbit(model, start, "A", 1.5, period=1, max_points=100, solver=TSIT5)
+    assert branch.stable[0]  # the entrained orbit, stable before the event
     (event,) = [e for e in branch.events if e.kind == "neimark-sacker"]
     assert event.located
     np.testing.assert_allclose(np.abs(event.multipliers), 1.0, atol=1e-9)
