@@ -46,23 +46,30 @@ def test_branch_passes_a_located_doubling(branch_140):
     assert branch_140.values[k - 1] < event.value < branch_140.values[k]
 
 
-def test_doubling_agrees_with_an_independent_root(branch_140):
-    # det(M(A) + I) along the branch, each M from Newton's method at fixed A, and its
-    # root by Brent's method to xtol 1e-14: the augmented Newton locates the same
-    # discrete-map root, to the 1e-10 asked (both sides converge to ~1e-13).
-    (event,) = branch_140.events
-    model = jaxpend.DampedDrivenPendulum(A=1.40)
+def _independent_doubling(solver, state, near):
+    """The root of det(M(A) + I) within 2e-3 of `near` for the paper's pendulum, each M
+    from Newton's method at fixed A from `state` (the natural-parameter corrector, never
+    the augmented system), by Brent's method to xtol 1e-14."""
     from jaxpend._orbits.shooting import _check_scalar_model
 
-    setup = _Setup(_check_scalar_model(model, "test"), "A", 1, 1e-12, DEFAULT_SOLVER, 32, 0.0)
-    y = np.array(event.state)
+    model = _check_scalar_model(jaxpend.DampedDrivenPendulum(A=1.40), "test")
+    setup = _Setup(model, "A", 1, 1e-12, solver, 32, 0.0)
+    y = np.array(state)
 
     def g(a):
         x, ok, _, dg, _ = _solve(setup, np.append(y, a), _e_last(2), 20)
         assert ok
         return np.linalg.det(dg[:, :2] + 2 * np.eye(2))  # M + I = D_y G + 2 I
 
-    root = brentq(g, event.value - 2e-3, event.value + 2e-3, xtol=1e-14)
+    return brentq(g, near - 2e-3, near + 2e-3, xtol=1e-14)
+
+
+def test_doubling_agrees_with_an_independent_root(branch_140):
+    # det(M(A) + I) along the branch and its root by Brent's method: the augmented
+    # Newton locates the same discrete-map root, to the 1e-10 asked (both sides
+    # converge to ~1e-13).
+    (event,) = branch_140.events
+    root = _independent_doubling(DEFAULT_SOLVER, event.state, event.value)
     assert abs(root - event.value) < 1e-10
 
 
@@ -171,27 +178,23 @@ def test_max_points_gives_a_partial_branch():
 
 
 @pytest.mark.slow  # four batched programs to compile (~20 s on 2 cores with Tsit5)
-def test_doubling_curves_batched_and_independent():
-    # One batched solve over omega; the member at omega = 2/3 must give the doubling that
-    # the single continuation of the same discrete map locates (both to ~1e-13), and a
-    # member's result must not depend on its neighbours (reversed grid: bit-equal).
-    # Tsit5, as for the folds above: these claims do not depend on the integrator, and
-    # the batched programs compile in half the time of Dopri8's (measured 19 s vs 42 s).
+def test_doubling_curves_batched_and_independent(branch_140):
+    # One batched solve over omega; the member at omega = 2/3 must give the root of
+    # det(M(A) + I) of the same discrete map that Brent's method finds (as the single
+    # continuation's doubling does, test_doubling_agrees_with_an_independent_root; both
+    # to ~1e-13), and a member's result must not depend on its neighbours (reversed
+    # grid: bit-equal). Tsit5, as for the folds above: these claims do not depend on the
+    # integrator, and the batched programs compile in half the time of Dopri8's
+    # (measured 19 s vs 42 s). Brent's method needs only the corrector at Tsit5, not a
+    # single continuation's augmented system (one more program to compile).
     omegas = np.array([2.0 / 3.0, 0.67])
     model = jaxpend.DampedDrivenPendulum()
     curves = doubling_curves(model, "A", 1.40, 1.48, "omega", omegas, levels=2, solver=TSIT5)
     assert curves.located.all(), curves.message
-    single = continue_orbit(
-        jaxpend.DampedDrivenPendulum(A=1.40),
-        np.array(ORBIT_140),
-        "A",
-        1.44,
-        period=1,
-        max_points=60,
-        solver=TSIT5,
-    )
-    (event,) = single.events
-    assert abs(curves.curves[0, 0] - event.value) < 1e-10
+    # Newton at fixed A starts from Dopri8's orbit at its doubling, ~1e-7 from Tsit5's.
+    (event,) = branch_140.events
+    root = _independent_doubling(TSIT5, event.state, curves.curves[0, 0])
+    assert abs(curves.curves[0, 0] - root) < 1e-10
     assert list(curves.periods[:, 0]) == [1, 2]
     # The first two doublings of the cascade (docs/orbits.md, Dopri8 at 64 steps per
     # period, to 1e-10): Tsit5 at 32 steps moves them by its own error (2.6e-7, 2.2e-7).
