@@ -17,6 +17,7 @@ import os
 import subprocess
 import sys
 
+import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -46,11 +47,9 @@ def _model_and_state(n, dtype, per_member_omega):
     return model, y0
 
 
-def _pass(schedule, model, y0, **settings):
+def _pass(schedule, model, y0, solver=DEFAULT_SOLVER, **settings):
     def run(model, y0):
-        return integrate_pass(
-            model, y0, angles=(0,), solver=DEFAULT_SOLVER, schedule=schedule, **settings
-        )
+        return integrate_pass(model, y0, angles=(0,), solver=solver, schedule=schedule, **settings)
 
     record = jax.jit(run)(model, y0)
     return {name: getattr(record, name) for name in RECORD}
@@ -96,11 +95,15 @@ def test_blocks_give_the_flat_pass_bit_for_bit(precision, k, members, schedule):
 
 def test_blocks_in_segments_give_the_one_program_pass():
     # The engine may run a long chunk as segments of periods with traced bounds, each
-    # segment running every block over its periods.
+    # segment running every block over its periods. How the two cuts compose does not
+    # depend on the method, so Heun steps here (2 stages: its programs compile about
+    # three times faster than Dopri8's); Dopri8 in blocks is the test above, and in
+    # segments tests/test_segments.py.
+    heun = diffrax.Heun()
     model, y0 = _model_and_state(77, np.float64, per_member_omega=True)
     settings = dict(transient=5, periods=4, samples=2, steps_per_period=8)
-    whole = _pass(FLAT, model, y0, **settings)
-    pass_settings = PassSettings(precision="float64", solver=DEFAULT_SOLVER, **settings)
+    whole = _pass(FLAT, model, y0, solver=heun, **settings)
+    pass_settings = PassSettings(precision="float64", solver=heun, **settings)
     plan = PassPlan(pass_settings, (0,), schedule=BlockSchedule(16))
     transient, window = jax.jit(plan.advance_transient), jax.jit(plan.advance_window)
     carry = jax.jit(plan.start)(model, y0)
