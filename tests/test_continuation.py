@@ -184,9 +184,9 @@ def test_doubling_curves_batched_and_independent(branch_140):
     # continuation's doubling does, test_doubling_agrees_with_an_independent_root; both
     # to ~1e-13), and a member's result must not depend on its neighbours (reversed
     # grid: bit-equal). Tsit5, as for the folds above: these claims do not depend on the
-    # integrator, and the batched programs compile in half the time of Dopri8's
-    # (measured 19 s vs 42 s). Brent's method needs only the corrector at Tsit5, not a
-    # single continuation's augmented system (one more program to compile).
+    # integrator, and the batched programs compile in half the time of Dopri8's.
+    # Brent's method needs only the corrector at Tsit5, not a single continuation's
+    # augmented system (one more program to compile).
     omegas = np.array([2.0 / 3.0, 0.67])
     model = jaxpend.DampedDrivenPendulum()
     curves = doubling_curves(model, "A", 1.40, 1.48, "omega", omegas, levels=2, solver=TSIT5)
