@@ -46,23 +46,30 @@ def test_branch_passes_a_located_doubling(branch_140):
     assert branch_140.values[k - 1] < event.value < branch_140.values[k]
 
 
-def test_doubling_agrees_with_an_independent_root(branch_140):
-    # det(M(A) + I) along the branch, each M from Newton's method at fixed A, and its
-    # root by Brent's method to xtol 1e-14: the augmented Newton locates the same
-    # discrete-map root, to the 1e-10 asked (both sides converge to ~1e-13).
-    (event,) = branch_140.events
-    model = jaxpend.DampedDrivenPendulum(A=1.40)
+def _independent_doubling(solver, state, near):
+    """The root of det(M(A) + I) within 2e-3 of `near` for the paper's pendulum, each M
+    from Newton's method at fixed A from `state` (the natural-parameter corrector, never
+    the augmented system), by Brent's method to xtol 1e-14."""
     from jaxpend._orbits.shooting import _check_scalar_model
 
-    setup = _Setup(_check_scalar_model(model, "test"), "A", 1, 1e-12, DEFAULT_SOLVER, 32, 0.0)
-    y = np.array(event.state)
+    model = _check_scalar_model(jaxpend.DampedDrivenPendulum(A=1.40), "test")
+    setup = _Setup(model, "A", 1, 1e-12, solver, 32, 0.0)
+    y = np.array(state)
 
     def g(a):
         x, ok, _, dg, _ = _solve(setup, np.append(y, a), _e_last(2), 20)
         assert ok
         return np.linalg.det(dg[:, :2] + 2 * np.eye(2))  # M + I = D_y G + 2 I
 
-    root = brentq(g, event.value - 2e-3, event.value + 2e-3, xtol=1e-14)
+    return brentq(g, near - 2e-3, near + 2e-3, xtol=1e-14)
+
+
+def test_doubling_agrees_with_an_independent_root(branch_140):
+    # det(M(A) + I) along the branch and its root by Brent's method: the augmented
+    # Newton locates the same discrete-map root, to the 1e-10 asked (both sides
+    # converge to ~1e-13).
+    (event,) = branch_140.events
+    root = _independent_doubling(DEFAULT_SOLVER, event.state, event.value)
     assert abs(root - event.value) < 1e-10
 
 
@@ -131,7 +138,12 @@ def test_turning_back_is_reported():
     # at the upper fold onto the large-amplitude branch and leaves the range at the
     # start: an incomplete branch with a message that says so, the part found kept.
     model = jaxpend.Duffing(alpha=1.0, beta=1.0, delta=0.2, gamma=1.0, omega=2.0)
-    search = find_orbits(model, 1, seeds=16, solver=TSIT5)
+    # Eight seeds on a grid find all three orbits (small, middle, large); eight, like the
+    # one seed above, is one compiled size of the search (`shooting.bucket`), so the two
+    # tests share its programs.
+    seeds = np.stack(np.meshgrid([-1.0, 0.0, 1.0, 2.0], [0.0, 3.0], indexing="ij"), -1)
+    search = find_orbits(model, 1, seeds=seeds.reshape(8, 2), solver=TSIT5)
+    assert len(search.orbits) == 3
     middle = [o for o in search.orbits if not o.stable]
     assert len(middle) == 1
     branch = continue_orbit(model, middle[0], "omega", 2.5, max_points=300, solver=TSIT5)
@@ -144,9 +156,13 @@ def test_neimark_sacker_of_the_forced_van_der_pol():
     # Forced off resonance (omega = 1.5), the van der Pol oscillator's entrained orbit
     # loses stability as A decreases through a complex pair of multipliers crossing
     # the unit circle: det(M) - 1 changes sign with the pair complex.
+    # The start: the stable period-1 orbit at A = 3 (the only one that
+    # find_orbits(model, 1, seeds=16, solver=TSIT5) finds), given as a state, as ORBIT_140
+    # is: the search's programs for this model would be compiled for this test alone.
     model = jaxpend.VanDerPol(mu=1.0, A=3.0, omega=1.5)
-    (orbit,) = [o for o in find_orbits(model, 1, seeds=16, solver=TSIT5).orbits if o.stable]
-    branch = continue_orbit(model, orbit, "A", 1.5, max_points=100, solver=TSIT5)
+    start = np.array([-0.1433969021, -3.577327464])
+    branch = continue_orbit(model, start, "A", 1.5, period=1, max_points=100, solver=TSIT5)
+    assert branch.stable[0]  # the entrained orbit, stable before the event
     (event,) = [e for e in branch.events if e.kind == "neimark-sacker"]
     assert event.located
     np.testing.assert_allclose(np.abs(event.multipliers), 1.0, atol=1e-9)
@@ -162,27 +178,23 @@ def test_max_points_gives_a_partial_branch():
 
 
 @pytest.mark.slow  # four batched programs to compile (~20 s on 2 cores with Tsit5)
-def test_doubling_curves_batched_and_independent():
-    # One batched solve over omega; the member at omega = 2/3 must give the doubling that
-    # the single continuation of the same discrete map locates (both to ~1e-13), and a
-    # member's result must not depend on its neighbours (reversed grid: bit-equal).
-    # Tsit5, as for the folds above: these claims do not depend on the integrator, and
-    # the batched programs compile in half the time of Dopri8's (measured 19 s vs 42 s).
+def test_doubling_curves_batched_and_independent(branch_140):
+    # One batched solve over omega; the member at omega = 2/3 must give the root of
+    # det(M(A) + I) of the same discrete map that Brent's method finds (as the single
+    # continuation's doubling does, test_doubling_agrees_with_an_independent_root; both
+    # to ~1e-13), and a member's result must not depend on its neighbours (reversed
+    # grid: bit-equal). Tsit5, as for the folds above: these claims do not depend on the
+    # integrator, and the batched programs compile in half the time of Dopri8's.
+    # Brent's method needs only the corrector at Tsit5, not a single continuation's
+    # augmented system (one more program to compile).
     omegas = np.array([2.0 / 3.0, 0.67])
     model = jaxpend.DampedDrivenPendulum()
     curves = doubling_curves(model, "A", 1.40, 1.48, "omega", omegas, levels=2, solver=TSIT5)
     assert curves.located.all(), curves.message
-    single = continue_orbit(
-        jaxpend.DampedDrivenPendulum(A=1.40),
-        np.array(ORBIT_140),
-        "A",
-        1.44,
-        period=1,
-        max_points=60,
-        solver=TSIT5,
-    )
-    (event,) = single.events
-    assert abs(curves.curves[0, 0] - event.value) < 1e-10
+    # Newton at fixed A starts from Dopri8's orbit at its doubling, ~1e-7 from Tsit5's.
+    (event,) = branch_140.events
+    root = _independent_doubling(TSIT5, event.state, curves.curves[0, 0])
+    assert abs(curves.curves[0, 0] - root) < 1e-10
     assert list(curves.periods[:, 0]) == [1, 2]
     # The first two doublings of the cascade (docs/orbits.md, Dopri8 at 64 steps per
     # period, to 1e-10): Tsit5 at 32 steps moves them by its own error (2.6e-7, 2.2e-7).
