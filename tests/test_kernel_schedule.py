@@ -6,7 +6,7 @@ float64 and float32, with and without tangent vectors (history and renormalising
 2 periods included), for batches that no block size divides; the pass cut into
 segments as the engine runs it; and, in a subprocess with two host devices and XLA's
 loops compiled as single kernels (`HOISTED_LOOPS_FLAG`), the sweep drivers against the
-same sweeps computed here on one device. Batches are small and runs short (8 steps per
+same sweeps computed here by the flat pass, its loops dispatched. Batches are small and runs short (8 steps per
 period, a few periods): what is tested is where the blocks are cut, which does not need
 long runs, except for the one batch of 4096 members that guards the Gram-Schmidt sums,
 which XLA rounds otherwise from ~2048 members up than below.
@@ -154,7 +154,7 @@ print(json.dumps({"devices": len(__import__("jax").devices()), "hoisted": blocks
 """
 
 
-def test_sweeps_on_two_devices_with_hoisted_loops_match_one_device_flat(tmp_path, monkeypatch):
+def test_sweeps_with_hoisted_loops_and_blocks_match_the_flat_dispatched_pass(tmp_path, monkeypatch):
     import jaxpend._integration.blocks as blocks
 
     monkeypatch.setattr(blocks, "_cores", blocks._cores)  # restored after the script's patch
@@ -169,7 +169,8 @@ def test_sweeps_on_two_devices_with_hoisted_loops_match_one_device_flat(tmp_path
     )
     assert done.returncode == 0, done.stderr[-3000:]
     assert json.loads(done.stdout.splitlines()[-1]) == {"devices": 2, "hoisted": True}
-    # Here: one device, loops dispatched stage by stage, and the flat pass.
+    # Here: the test process's two devices (conftest.py), loops dispatched stage by stage
+    # (no hoisting flag), and the flat pass.
     monkeypatch.setattr(blocks, "schedule_for", lambda *args, **keywords: FLAT)
     namespace = {}
     exec(SWEEPS.replace("np.savez(sys.argv[1], **out)", "").rsplit("print(", 1)[0], namespace)

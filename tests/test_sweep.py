@@ -74,22 +74,23 @@ def test_reference_resolves_the_cascade(reference):
 
 
 def test_chunk_size_invariance(reference):
-    # The first 12 points in chunks of 8: a full chunk and one padded from 4 to 8. The
-    # same bits for every output, members without a period included (module docstring).
-    other = sweep_orbits(Grid({"A": A_VALUES[:12]}), chunk_size=8)
+    # Eight other points first, then the reference's 16, in chunks of 16: the first chunk
+    # holds the eight and the reference's first half, the second its other half padded
+    # from 8 to 16. Each member of the reference has other batch-mates, another place in
+    # its chunk and another chunk, yet the same bits for every output, members without a
+    # period included (module docstring). Chunks of 16 are the reference's program.
+    other = sweep_orbits(Grid({"A": np.r_[np.linspace(1.32, 1.39, 8), A_VALUES]}), chunk_size=16)
     assert sorted(other.data) == sorted(reference.data)
-    first = {name: values[:12] for name, values in reference.data.items()}
-    _assert_bit_identical(other.data, first, other.data)
-    assert np.sum(reference.period[:12] == 0) >= 1  # a chaotic member is compared too
+    moved = {name: values[8:] for name, values in other.data.items()}
+    _assert_bit_identical(moved, reference.data, reference.data)
+    assert np.sum(reference.period == 0) >= 1  # a chaotic member is compared too
 
 
 def test_device_count_invariance(reference, monkeypatch):
     # The reference is one chunk of 16 on the two devices of every test process
-    # (conftest.py): 8 members each. The same 16 points on one device in one chunk of 16,
-    # and on two devices in one chunk of 32 (16 each, the second device all padding):
-    # the same bits (module docstring). Four devices: tests/test_same_bytes.py.
-    two = sweep_orbits(Grid({"A": A_VALUES}), chunk_size=32)
-    _assert_bit_identical(two.data, reference.data, reference.data)
+    # (conftest.py): 8 members each. The same 16 points on one device in one chunk of
+    # 16: the same bits (module docstring). Three and four devices, and two processes:
+    # tests/test_same_bytes.py.
     first = jax.local_devices()[:1]
     monkeypatch.setattr(jax, "local_devices", lambda *args, **kwargs: first)
     one = sweep_orbits(Grid({"A": A_VALUES}), chunk_size=16)
