@@ -15,6 +15,7 @@ import pytest
 
 import jaxpend
 from jaxpend._integration.diffrax_solvers import UnrolledDopri8, explicit_tableau
+from jaxpend._integration.fixed_steps import constant_step_plan
 from jaxpend._numerics.runge_kutta import DOPRI8, state_shaped
 from jaxpend.models import cast_model
 
@@ -68,7 +69,15 @@ def test_simulate_default_equals_the_diffrax_solver_bit_for_bit(precision):
     """Off-grid saves (dense output) and on-grid saves, against the same loop stepping
     the package's diffrax Dopri8."""
     model = jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.35, 1.5]))
-    for kwargs in (dict(t1=30.0, n_save=23), dict(ts=3 * np.pi * np.arange(4), t1=10.0 * np.pi)):
+    # simulate rounds the step T / 32 to the precision before it plans the steps, so
+    # whole periods are step ends as 32 such steps: in float32, 3 pi k falls between
+    # step ends, and the "on-grid" case would take the dense output too.
+    dt = float(np.asarray(float(model.drive_period) / 32, precision))
+    dense = dict(t1=30.0, n_save=23)
+    on_grid = dict(ts=32 * dt * np.arange(4), t1=10.0 * np.pi)
+    assert not constant_step_plan(0.0, dense["t1"], dt, np.linspace(0.0, 30.0, 23))[2]
+    assert constant_step_plan(0.0, on_grid["t1"], dt, on_grid["ts"])[2]
+    for kwargs in (dense, on_grid):
         ours = jaxpend.simulate(model, precision=precision, **kwargs)
         theirs = jaxpend.simulate(model, solver=UnrolledDopri8(), precision=precision, **kwargs)
         assert ours.ys.dtype == np.dtype(precision)
