@@ -14,8 +14,9 @@ AMPLITUDES = np.array([1.0, 1.2, 1.35, 1.45, 1.5])
 TS = np.linspace(0.0, 50.0, 201)
 
 
-def _five(g=jnp.full(5, 10.0), **parameters):
-    # g is always an array here, so that the g = 1e300 case below reuses the compile.
+def _five(g=np.full(5, 10.0), **parameters):
+    # g is always a numpy array here, so that the g = 1e300 case below reuses the
+    # compile (a jnp.full of a Python float is weakly typed: another program).
     model = jaxpend.DampedDrivenPendulum(A=jnp.asarray(AMPLITUDES), g=g, **parameters)
     return jaxpend.simulate(model, ts=TS, t1=50.0)
 
@@ -47,7 +48,7 @@ def test_batch_equals_loop_of_single_solves(five):
 
 def test_failed_member_is_isolated(five):
     # g = 1e300 overflows the gravity term: that member becomes non-finite, the others not.
-    mixed = _five(g=jnp.array([10.0, 10.0, 10.0, 10.0, 1e300]))
+    mixed = _five(g=np.array([10.0, 10.0, 10.0, 10.0, 1e300]))
     assert mixed.status.tolist() == [0, 0, 0, 0, jaxpend._core.status.STATUS_NONFINITE]
     assert np.all(np.isnan(mixed.ys[4]))
     np.testing.assert_array_equal(mixed.ys[:4], five.ys[:4])
@@ -86,6 +87,8 @@ def test_observed_convergence_order(solver, order):
 
 
 def test_default_accuracy_at_t200_is_the_documented_one():
+    # (Three members saved at t = 200 only: the program of the constant-step case of the
+    # batch-mates test below.)
     # The documented error of the defaults (Dopri8, 32 steps per period) at t = 200 on
     # the period-1 window is 7.3e-10 (docs/design.md, benchmarks/solver_choice.py), 500x
     # below scipy odeint's defaults (~4e-7). Measured here: 5.8e-11, 4.0e-10, 3.6e-10;
@@ -113,8 +116,10 @@ def test_a_member_does_not_depend_on_its_batch_mates(controller):
         )
         return np.asarray(sol.ys[index, -1])
 
-    first = chaotic_member([1.5, 1.1, 1.2, 1.3], 0)
-    second = chaotic_member([1.0, 1.47, 1.5, 1.45], 2)
+    # Three members saved at t = 200, as in the default-accuracy test above: with
+    # constant steps, the same compiled program.
+    first = chaotic_member([1.5, 1.1, 1.2], 0)
+    second = chaotic_member([1.0, 1.47, 1.5], 2)
     # A shared adaptive step moved this chaotic member by 21 rad at t = 200; independent
     # members agree bit for bit in the same code path.
     np.testing.assert_array_equal(first, second)
@@ -132,7 +137,9 @@ def test_float32_is_an_option_and_is_reported():
 
 
 def test_float64_is_the_default():
-    sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(), t1=1.0, n_save=2)
+    # The single member's span and saves of test_batch_equals_loop_of_single_solves:
+    # its program, not one more.
+    sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(), ts=TS, t1=50.0)
     assert sol.precision == "float64" and sol.ys.dtype == jnp.float64
 
 
@@ -203,8 +210,19 @@ _EIGHT_PER_DEVICE = pytest.mark.xfail(
 )
 
 
-@pytest.mark.parametrize("n", [pytest.param(16, marks=_EIGHT_PER_DEVICE), 32])
-def test_simulate_splits_the_batch_over_local_devices_bit_for_bit(n, monkeypatch):
+# The xfail case saves at whole drive periods only (step ends, no dense output: half
+# the program to compile): the rounding difference is in the steps themselves and shows
+# there too (2.5e-14). The case that must hold saves between steps, the default path.
+_WHOLE_PERIODS = dict(ts=3 * np.pi * np.arange(4))
+_BETWEEN_STEPS = dict(n_save=11)
+
+
+@pytest.mark.parametrize(
+    "n, saves",
+    [pytest.param(16, _WHOLE_PERIODS, marks=_EIGHT_PER_DEVICE), (32, _BETWEEN_STEPS)],
+    ids=["16", "32"],
+)
+def test_simulate_splits_the_batch_over_local_devices_bit_for_bit(n, saves, monkeypatch):
     """On the two host devices of every test process (conftest.py) a batch of 16 or 32 is
     computed half on each device (whole vector registers per device), and every member
     is the same to the last bit as on one device."""
@@ -212,7 +230,7 @@ def test_simulate_splits_the_batch_over_local_devices_bit_for_bit(n, monkeypatch
 
     def run():
         model = jaxpend.DampedDrivenPendulum(A=np.linspace(1.3, 1.5, n))
-        return jaxpend.simulate(model, t1=30.0, n_save=11)
+        return jaxpend.simulate(model, t1=30.0, **saves)
 
     split = run()
     assert len(split.ys.sharding.device_set) == 2
