@@ -22,6 +22,13 @@ TOL = {"float64": 1e-13, "float32": 1e-5}
 DT = 3 * np.pi / 32  # the paper's drive period in 32 steps
 
 
+def _traced(dtype, t0, t1, dt, n_steps):
+    """The span and step count as `simulate` passes them: arrays, traced under jit, so
+    that spans with the same number of saves share one program (here: the dense loop of
+    Dopri8 in both tests below)."""
+    return (*(np.asarray(x, dtype) for x in (t0, t1, dt)), np.asarray(n_steps, np.int32))
+
+
 def test_plan_counts_steps_and_assigns_each_save_to_its_step():
     n_steps, step_of_save, on_grid = constant_step_plan(
         0.0, 1.0, 0.3, np.array([0.0, 0.3, 0.31, 0.95, 1.0])
@@ -47,16 +54,28 @@ def test_plan_merges_a_last_step_shorter_than_a_millionth_of_dt():
     assert constant_step_plan(0.0, 3 * 0.3 + 1e-4, 0.3, np.array([0.9]))[0] == 4
 
 
-@pytest.mark.parametrize("precision", ["float64", "float32"])
+_OWN_DOPRI8 = (diffrax.Dopri8(), DOPRI8)
+_UNROLLED_DOPRI8 = (UnrolledDopri8(), DiffraxStepping(UnrolledDopri8()))
+_TSIT5 = (diffrax.Tsit5(), DiffraxStepping(diffrax.Tsit5()))
+_HEUN = (diffrax.Heun(), DiffraxStepping(diffrax.Heun()))
+
+
+# Every solver in float64; float32 for jaxpend's own Dopri8 and for one diffrax solver
+# behind DiffraxStepping (Tsit5: first-same-as-last, with its own dense output). The
+# loop's float32 arithmetic (times, saves) is the same for every method, and the
+# wrapper's too; the unrolled Dopri8 behind the wrapper equals DOPRI8 in float32 to the
+# last bit in the same loop (test_runge_kutta.py), so its float32 case, and Heun's,
+# would check nothing that these do not.
 @pytest.mark.parametrize(
-    "solver, method",
+    "solver, method, precision",
     [
-        (diffrax.Dopri8(), DOPRI8),
-        (UnrolledDopri8(), DiffraxStepping(UnrolledDopri8())),
-        (diffrax.Tsit5(), DiffraxStepping(diffrax.Tsit5())),
-        (diffrax.Heun(), DiffraxStepping(diffrax.Heun())),
+        pytest.param(*_OWN_DOPRI8, "float64", id="own-dopri8-float64"),
+        pytest.param(*_UNROLLED_DOPRI8, "float64", id="dopri8-float64"),
+        pytest.param(*_TSIT5, "float64", id="tsit5-float64"),
+        pytest.param(*_HEUN, "float64", id="heun-float64"),
+        pytest.param(*_OWN_DOPRI8, "float32", id="own-dopri8-float32"),
+        pytest.param(*_TSIT5, "float32", id="tsit5-float32"),
     ],
-    ids=["own-dopri8", "dopri8", "tsit5", "heun"],
 )
 def test_loop_matches_diffeqsolve_with_constant_steps(solver, method, precision):
     dtype = jnp.float64 if precision == "float64" else jnp.float32
@@ -78,16 +97,17 @@ def test_loop_matches_diffeqsolve_with_constant_steps(solver, method, precision)
     )
     n_steps, step_of_save, on_grid = constant_step_plan(0.0, t1, DT, save_ts)
     assert n_steps == 40 == int(reference.stats["num_steps"]) and not on_grid
+    t0_, t1_, dt_, n_steps_ = _traced(dtype, 0.0, t1, DT, n_steps)
     ys, failed = eqx.filter_jit(solve_constant_steps)(
         state_shaped(model),
         method,
-        0.0,
-        t1,
-        DT,
+        t0_,
+        t1_,
+        dt_,
         y0,
         jnp.asarray(save_ts, dtype),
         step_of_save,
-        n_steps,
+        n_steps_,
     )
     assert ys.dtype == dtype and not bool(failed)
     np.testing.assert_allclose(ys, reference.ys, rtol=0, atol=TOL[precision])
@@ -116,14 +136,17 @@ def test_saves_on_step_ends_equal_the_dense_output_there(precision):
     model = cast_model(jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.35])), dtype)
     y0 = jnp.stack([jnp.full((2,), 0.5, dtype), jnp.zeros((2,), dtype)])
     t1 = 40.5 * DT  # a short last step
-    save_ts = np.array([0.0, DT, 7 * DT, 32 * DT, 32 * DT, t1])  # with a repeat
+    # With a repeat; eight saves, as in the test above, so that the dense run below is
+    # its program (own-dopri8).
+    save_ts = np.array([0.0, DT, 2 * DT, 7 * DT, 20 * DT, 32 * DT, 32 * DT, t1])
     n_steps, step_of_save, on_grid = constant_step_plan(0.0, t1, DT, save_ts)
     assert on_grid and n_steps == 41
     dense_plan = np.minimum(np.maximum(step_of_save, 0), n_steps - 1)
     solve = eqx.filter_jit(solve_constant_steps)
-    args = (state_shaped(model), DOPRI8, 0.0, t1, DT, y0, jnp.asarray(save_ts, dtype))
-    on_grid_ys, _ = solve(*args, step_of_save, n_steps, on_grid=True)
-    dense_ys, _ = solve(*args, dense_plan, n_steps, on_grid=False)
+    t0_, t1_, dt_, n_steps_ = _traced(dtype, 0.0, t1, DT, n_steps)
+    args = (state_shaped(model), DOPRI8, t0_, t1_, dt_, y0, jnp.asarray(save_ts, dtype))
+    on_grid_ys, _ = solve(*args, step_of_save, n_steps_, on_grid=True)
+    dense_ys, _ = solve(*args, dense_plan, n_steps_)
     assert on_grid_ys.dtype == dtype
     np.testing.assert_array_equal(on_grid_ys[0], y0)
     np.testing.assert_allclose(on_grid_ys, dense_ys, rtol=0, atol=TOL[precision])
