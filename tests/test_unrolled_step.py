@@ -38,9 +38,18 @@ def _periods(solver, model, y0, generic):
         _stepping.tableau_of = original
 
 
-@pytest.mark.parametrize("precision", ["float64", "float32"])
+# Every tableau in float64; float32 for Dopri8's, the default and the largest. The
+# unrolled step's float32 arithmetic (Python-float coefficients on float32 stages) is
+# the same code for every tableau, and the generic side is diffrax's own step, so
+# Tsit5's and Heun's float32 cases would check nothing that Dopri8's does not.
 @pytest.mark.parametrize(
-    "solver", [diffrax.Dopri8(), diffrax.Tsit5(), diffrax.Heun()], ids=["dopri8", "tsit5", "heun"]
+    "solver, precision",
+    [
+        pytest.param(diffrax.Dopri8(), "float64", id="dopri8-float64"),
+        pytest.param(diffrax.Tsit5(), "float64", id="tsit5-float64"),
+        pytest.param(diffrax.Heun(), "float64", id="heun-float64"),
+        pytest.param(diffrax.Dopri8(), "float32", id="dopri8-float32"),
+    ],
 )
 def test_advance_one_period_matches_diffrax_step(solver, precision):
     dtype = jnp.float64 if precision == "float64" else jnp.float32
