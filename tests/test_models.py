@@ -85,8 +85,10 @@ def test_parameters_broadcast_into_a_batch():
     model = jaxpend.DampedDrivenPendulum(
         A=jnp.linspace(1.0, 1.5, 7)[:, None], beta=jnp.array([0.4, 0.5])[None, :]
     )
-    sol = jaxpend.simulate(model, (0.5, 0.0), 0.0, 10.0, n_save=11)
-    assert sol.ys.shape == (7, 2, 11, 2)
+    # Saved at whole drive periods (step ends): a shapes test needs no dense output, and
+    # its program is then about half the size (the dense path is the DOP853 test's).
+    sol = jaxpend.simulate(model, (0.5, 0.0), 0.0, 20.0, ts=3 * np.pi * np.arange(3))
+    assert sol.ys.shape == (7, 2, 3, 2)
     assert sol.status.shape == (7, 2)
 
 
