@@ -133,13 +133,14 @@ def test_van_der_pol_locks_one_to_one_inside_the_tongue_and_not_outside():
     model = jaxpend.VanDerPol(mu=1.0, A=jnp.asarray(A), omega=jnp.asarray(omega))
     section = jaxpend.stroboscope(model, (1.0, 0.0), transient=100, samples=48)
     x, v = section.x, section.v
+    host_x = np.asarray(x)  # the checks on the samples in numpy, not as eager XLA programs
     # detect_period compares its first argument modulo 2 pi; |x| < 2.3 keeps any two
     # samples less than 2 pi - tol apart, so that changes nothing here.
-    assert float(jnp.max(jnp.abs(x))) < np.pi - 0.5
+    assert np.max(np.abs(host_x)) < np.pi - 0.5
     period = jaxpend.detect_period(x, v, max_period=16)
     np.testing.assert_array_equal(period, [1, 1, 0, 0])
     # Outside, the samples wander over the whole cycle (x spans ~4), not a small loop.
-    assert float(jnp.min(jnp.ptp(x[2:], axis=-1))) > 3.0
+    assert np.min(np.ptp(host_x[2:], axis=-1)) > 3.0
 
 
 # ---------------------------------------------------------------------------------------
