@@ -120,7 +120,8 @@ def test_a_member_does_not_depend_on_its_batch_mates(controller):
     # constant steps, the same compiled program.
     first = chaotic_member([1.5, 1.1, 1.2], 0)
     second = chaotic_member([1.0, 1.47, 1.5], 2)
-    # A shared adaptive step moved this chaotic member by 21 rad at t = 200; independent
+    # A shared adaptive step (one diffeqsolve over the batched state) moves this chaotic
+    # member by 14 rad at t = 200 between these two batches (measured); independent
     # members agree bit for bit in the same code path.
     np.testing.assert_array_equal(first, second)
 
