@@ -221,9 +221,13 @@ class PassPlan(ReadsPassSettings):
             slot = jnp.clip(j - first_sample, 0, ring - 1)
             buffers = dict(buffers)
             buffers["samples"] = jax.lax.dynamic_update_index_in_dim(buffers["samples"], y, slot, 0)
+            # The period index given on is the window's own, j, not transient + j: by
+            # periodicity no step reads it, and this keeps the transient out of the
+            # traced program, so windows that differ only in their transient share one
+            # compiled segment (a persistent-cache hit).
             if k:
                 y, tangents = advance_in_blocks(
-                    advance_with_tangents, schedule, model, (y, tangents), self.transient + j
+                    advance_with_tangents, schedule, model, (y, tangents), j
                 )
                 done = j + 1
                 orthonormal, stretch = gram_schmidt(tangents)
@@ -238,7 +242,7 @@ class PassPlan(ReadsPassSettings):
                         buffers["history"], log_stretch, j, 0
                     )
             else:
-                y = advance_one_period(state_term, solver, steps_per_period, y, self.transient + j)
+                y = advance_one_period(state_term, solver, steps_per_period, y, j)
             y, turns = wrap_angles(y, angles)
             buffers["turns"] = jax.lax.dynamic_update_index_in_dim(buffers["turns"], turns, slot, 0)
             return y, tangents, log_stretch, buffers

@@ -21,7 +21,6 @@ Over a grid of a second parameter the doublings are followed in batched solves b
 import dataclasses
 import math
 
-import jax.numpy as jnp
 import numpy as np
 
 from .._core.errors import ConvergenceError, InputError
@@ -37,6 +36,7 @@ from .shooting import (
     _transient,
     angle_mask,
     orbit_points,
+    parameter_value,
     require_float64,
     with_parameter,
 )
@@ -244,7 +244,7 @@ def cascade(
     y0 = np.asarray(getattr(model, "initial_state", ()) if y0 is None else y0, float)
     if y0.shape != (n,) or not np.all(np.isfinite(y0)):
         raise InputError(f"y0 must be a finite state of shape ({n},), got {y0.shape}")
-    model = with_parameter(model, parameter, jnp.asarray(float(start)))
+    model = with_parameter(model, parameter, parameter_value(start))
     steps = int(steps_per_period)
     made = provenance(
         model, solver=solver, steps_per_period=steps, transient=int(transient), tol=tol, t0=t0
@@ -355,7 +355,7 @@ def extended_branches(model, result: Cascade, stop: float, *, max_points: int = 
 
     branches = []
     for branch in result.branches:
-        start = with_parameter(model, result.parameter, jnp.asarray(float(branch.values[0])))
+        start = with_parameter(model, result.parameter, parameter_value(branch.values[0]))
         try:
             branches.append(
                 continue_orbit(

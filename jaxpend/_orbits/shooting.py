@@ -47,6 +47,7 @@ __all__ = [
     "stroboscopic_map",
     "monodromy",
     "with_parameter",
+    "parameter_value",
     "orbit_points",
     "require_float64",
     "angle_mask",
@@ -259,6 +260,15 @@ def orbit_points(model, name, values, states, count, solver, steps, t0, *, perio
 def _transient(model, ys, periods, solver, steps, t0):
     """Where states (m, n) are after `periods` drive periods, angles wrapped."""
     return orbit_points(model, None, None, ys, 2, solver, steps, t0, periods=periods)[:, 1]
+
+
+def parameter_value(value) -> jax.Array:
+    """A parameter value as the orbit code sets it: a float64 array, not weakly typed.
+
+    The continuation sets each step's parameter from float64 arrays; a value made from a
+    Python float would be weakly typed, which is another program to trace and compile
+    for the same arithmetic (the orbit code is float64 only)."""
+    return jnp.asarray(float(value), jnp.float64)
 
 
 def with_parameter(model, name, value):
