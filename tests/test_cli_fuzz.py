@@ -33,7 +33,7 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from jaxpend.cli import build_parser
-from jaxpend.cli._common import OrderedValues
+from jaxpend.cli._model_flags import OrderedValues
 
 _HUGE = "99999999999999"
 _GARBAGE = ["nan", "inf", "-inf", "", " ", "x" * 10000, "1:2", "1,,2", "1e999", "0x10", "１", "--"]

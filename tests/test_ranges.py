@@ -7,7 +7,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from jaxpend.cli._common import UsageError, parse_values
+from jaxpend.cli._model_flags import parse_values
+from jaxpend.cli._usage_error import UsageError
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64, min_value=-1e12, max_value=1e12)
 

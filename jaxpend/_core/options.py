@@ -4,7 +4,7 @@ A settings record is a frozen dataclass whose fields are made by `option(...)`. 
 field is the one definition of the setting: the library's keyword of that name takes
 its default, `check_options` enforces its limits with a message naming it, and the
 command line builds its flag (`--steps-per-period` for `steps_per_period`) with the same
-default and help (`jaxpend.cli._common.add_option_flags`). No JAX here, so the command
+default and help (`jaxpend.cli._option_flags.add_option_flags`). No JAX here, so the command
 line can check its arguments before JAX loads.
 
 A field made with `affects_results=False` (where a sweep checkpoints, how large its

@@ -23,8 +23,8 @@ from . import (
     _paper,
     _simulate,
 )
-from ._common import UsageError  # noqa: F401 (re-exported: the type of bad input)
 from ._sweep_command import COMMANDS as _SWEEPS
+from ._usage_error import UsageError  # noqa: F401 (re-exported: the type of bad input)
 
 
 def subcommands() -> tuple:
@@ -145,7 +145,7 @@ def host_device_flags(environ, cores: int) -> str | None:
 
 def _refuse_other_models_flags(parser, argv, extras, model_name) -> None:
     """A flag of another model gets a message naming the chosen model's own flags."""
-    from ._common import model_flags
+    from ._model_flags import model_flags
 
     unknown = [word.split("=", 1)[0] for word in extras if word.startswith("--")]
     if unknown:

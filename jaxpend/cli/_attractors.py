@@ -16,22 +16,11 @@ import numpy as np
 
 from .._basins.attractor_settings import AttractorSettings
 from .._core.errors import InputError
-from ._common import (
-    OrderedValues,
-    UsageError,
-    add_force_flag,
-    add_model_flags,
-    add_option_flags,
-    add_output_flags,
-    check_out,
-    check_run_time,
-    check_writable,
-    given_options,
-    model_from_args,
-    positive_int,
-    print_json,
-    with_command,
-)
+from ._model_flags import OrderedValues, add_model_flags, model_from_args
+from ._option_flags import add_option_flags, given_options, positive_int
+from ._outputs import add_output_flags, check_out, check_writable, print_json, with_command
+from ._run_time import add_force_flag, check_run_time
+from ._usage_error import UsageError
 
 __all__ = ["add_parser", "run", "Box"]
 

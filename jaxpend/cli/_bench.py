@@ -9,7 +9,8 @@ trajectory-steps per second. The full benchmarks are in `benchmarks/` (`make ben
 
 import time
 
-from ._common import add_option_flags, add_output_flags, positive_int, print_json
+from ._option_flags import add_option_flags, positive_int
+from ._outputs import add_output_flags, print_json
 
 _T1 = 200.0
 _WINDOW = (1.30, 1.40)

@@ -9,16 +9,11 @@ from .._orbits.options import (
     OrbitOptions,
     signature_defaults,
 )
-from ._common import (
-    add_option_flags,
-    add_output_flags,
-    positive_int,
-    print_json,
-    with_command,
-)
 from ._continue import add_range_model_flags, add_zoom_flag, checked_range, sampled_diagram
 from ._failures import report_partial
+from ._option_flags import add_option_flags, positive_int
 from ._orbits import model_at
+from ._outputs import add_output_flags, print_json, with_command
 
 __all__ = ["add_parser", "run"]
 

@@ -7,20 +7,13 @@ import numpy as np
 
 from .._core.errors import ConvergenceError
 from .._orbits.options import OrbitOptions, signature_defaults
-from ._common import (
-    GridSpec,
-    OrderedValues,
-    UsageError,
-    add_model_flags,
-    add_option_flags,
-    add_output_flags,
-    check_out,
-    check_writable,
-    print_json,
-    with_command,
-)
 from ._failures import report_partial
+from ._grid_spec import GridSpec
+from ._model_flags import OrderedValues, add_model_flags
+from ._option_flags import add_option_flags
 from ._orbits import model_at, require_float64_flag
+from ._outputs import add_output_flags, check_out, check_writable, print_json, with_command
+from ._usage_error import UsageError
 
 __all__ = [
     "add_parser",

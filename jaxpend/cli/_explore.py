@@ -2,7 +2,7 @@
 
 import argparse
 
-from ._common import UsageError
+from ._usage_error import UsageError
 
 
 def add_parser(subparsers, model_name=None):

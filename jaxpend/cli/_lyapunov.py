@@ -13,19 +13,12 @@ import sys
 import numpy as np
 
 from .._core.errors import InputError
-from ._common import (
-    GridSpec,
-    UsageError,
-    add_force_flag,
-    add_model_flags,
-    add_option_flags,
-    add_output_flags,
-    check_out,
-    check_run_time,
-    command_attrs,
-    given_options,
-    print_json,
-)
+from ._grid_spec import GridSpec
+from ._model_flags import add_model_flags
+from ._option_flags import add_option_flags, given_options
+from ._outputs import add_output_flags, check_out, command_attrs, print_json
+from ._run_time import add_force_flag, check_run_time
+from ._usage_error import UsageError
 
 METHODS = ("tangent", "two-trajectory", "paper")
 

@@ -4,16 +4,11 @@ import numpy as np
 
 from .._core.errors import ConvergenceError
 from .._orbits.options import OrbitOptions, signature_defaults
-from ._common import (
-    GridSpec,
-    UsageError,
-    add_model_flags,
-    add_option_flags,
-    add_output_flags,
-    check_out,
-    print_json,
-    with_command,
-)
+from ._grid_spec import GridSpec
+from ._model_flags import add_model_flags
+from ._option_flags import add_option_flags
+from ._outputs import add_output_flags, check_out, print_json, with_command
+from ._usage_error import UsageError
 
 __all__ = ["add_parser", "run", "model_at", "require_float64_flag"]
 

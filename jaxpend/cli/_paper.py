@@ -1,14 +1,10 @@
 """`jaxpend paper`: every figure of the paper as PNG, and a summary.json."""
 
-from ._common import (
-    GridSpec,
-    UsageError,
-    add_model_flags,
-    add_output_flags,
-    check_writable,
-    positive_int,
-    print_json,
-)
+from ._grid_spec import GridSpec
+from ._model_flags import add_model_flags
+from ._option_flags import positive_int
+from ._outputs import add_output_flags, check_writable, print_json
+from ._usage_error import UsageError
 
 # The amplitudes are the paper's (1, 1.35, 1.45, 1.47, 1.5): no --A.
 _NAMES = ("g", "L", "beta", "omega", "theta0", "v0")

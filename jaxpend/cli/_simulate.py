@@ -6,17 +6,11 @@ import numpy as np
 
 from .._core.defaults import MAX_STEPS_LIMIT
 from .._core.memory import check_fits_in_memory
-from ._common import (
-    GridSpec,
-    UsageError,
-    add_model_flags,
-    add_option_flags,
-    add_output_flags,
-    check_out,
-    command_attrs,
-    positive_int,
-    print_json,
-)
+from ._grid_spec import GridSpec
+from ._model_flags import add_model_flags
+from ._option_flags import add_option_flags, positive_int
+from ._outputs import add_output_flags, check_out, command_attrs, print_json
+from ._usage_error import UsageError
 
 _HELP = "integrate trajectories and save them (npz)"
 # argparse folds the white space of a description, so it is written as the prose it is.

@@ -33,19 +33,13 @@ from .._engine.drivers import BIFURCATION, LYAPUNOV_MAP, PERIOD_MAP
 from .._engine.extras import EXTRAS
 from .._engine.questions import SweepQuestion
 from .._engine.settings import SweepSettings
-from ._common import (
-    GridSpec,
-    UsageError,
-    add_force_flag,
-    add_model_flags,
-    add_option_flags,
-    add_output_flags,
-    check_run_time,
-    command_attrs,
-    given_options,
-    print_json,
-)
+from ._grid_spec import GridSpec
+from ._model_flags import add_model_flags
+from ._option_flags import add_option_flags, given_options
+from ._outputs import add_output_flags, command_attrs, print_json
+from ._run_time import add_force_flag, check_run_time
 from ._sweep_outputs import check_sweep_paths, finish_sweep, report_store, stream_settings
+from ._usage_error import UsageError
 
 __all__ = [
     "SweepCommand",

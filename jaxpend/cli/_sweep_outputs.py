@@ -13,7 +13,8 @@ import sys
 
 from .._core.errors import InputError
 from .._engine.result_files import check_output, output_format
-from ._common import UsageError, check_writable, print_json
+from ._outputs import check_writable, print_json
+from ._usage_error import UsageError
 
 __all__ = ["checkpoint_dir", "check_sweep_paths", "finish_sweep", "report_store", "stream_settings"]
 
