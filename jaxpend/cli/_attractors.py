@@ -16,7 +16,7 @@ import numpy as np
 
 from .._basins.attractor_settings import AttractorSettings
 from .._core.errors import InputError
-from ._model_flags import OrderedValues, add_model_flags, model_from_args
+from ._model_flags import IntervalOrValues, add_model_flags, model_from_args
 from ._option_flags import add_option_flags, given_options, positive_int
 from ._outputs import add_output_flags, check_out, check_writable, print_json, with_command
 from ._run_time import add_force_flag, check_run_time
@@ -48,23 +48,16 @@ class Box(tuple):
     """START:STOP of a flag: a box for random initial states."""
 
 
-class _Values(OrderedValues):
-    """A number, START:STOP:NUM, a comma list (as every model flag), or START:STOP."""
+class _Values(IntervalOrValues):
+    """A number, START:STOP:NUM, a comma list (as every model flag), or START:STOP: a box."""
 
-    def __call__(self, parser, namespace, text, option_string=None):
-        parts = text.strip().split(":")
-        if len(parts) == 2:
-            try:
-                lower, upper = (float(p) for p in parts)
-            except ValueError:
-                parser.error(f"{option_string}: expected START:STOP with numbers, got {text!r}")
-            if not (math.isfinite(lower) and math.isfinite(upper)):
-                parser.error(f"{option_string}: START:STOP must be finite, got {text!r}")
-            setattr(namespace, self.dest, Box((lower, upper)))
-            order = [n for n in getattr(namespace, "_flag_order", []) if n != self.dest]
-            namespace._flag_order = [*order, self.dest]
-            return
-        super().__call__(parser, namespace, text, option_string)
+    expected = "expected START:STOP with numbers"
+    finite = "START:STOP must be finite"
+
+    def take_interval(self, parser, namespace, interval, text, option_string):
+        setattr(namespace, self.dest, Box(interval))
+        order = [n for n in getattr(namespace, "_flag_order", []) if n != self.dest]
+        namespace._flag_order = [*order, self.dest]
 
 
 _HELP = "attractors found from many initial states, basin fractions, continuation"
@@ -77,27 +70,28 @@ a box (--x0 -1:1 --v0 -0.5:1). A parameter range (--gamma 0.1:0.4:100) continues
 attractors over it, matched across values."""
 
 
+def _add_count_flag(group, flag: str, help: str) -> None:
+    """An optional count N >= 1: None when not given, the library then choosing."""
+    group.add_argument(flag, type=positive_int(flag), default=None, metavar="N", help=help)
+
+
 def add_parser(subparsers, model_name):
     parser = subparsers.add_parser("attractors", help=_HELP, description=_DESCRIPTION)
     add_model_flags(parser, model_name, action=_Values)
     group = parser.add_argument_group("attractors")
-    group.add_argument(
+    _add_count_flag(
+        group,
         "--samples",
-        type=positive_int("--samples"),
-        default=None,
-        metavar="N",
-        help="N random initial states, uniform in the boxes START:STOP of the state flags",
+        "N random initial states, uniform in the boxes START:STOP of the state flags",
     )
     group.add_argument(
         "--seed", type=positive_int("--seed", 0), default=0, help="of the random states (0)"
     )
     add_option_flags(group, _SETTINGS_FLAGS, record=AttractorSettings, given_only=True)
-    group.add_argument(
+    _add_count_flag(
+        group,
         "--cells",
-        type=positive_int("--cells"),
-        default=None,
-        metavar="N",
-        help="cells per state component of the section grid (default 32 for a 2-D state)",
+        "cells per state component of the section grid (default 32 for a 2-D state)",
     )
     group.add_argument(
         "--box",

@@ -11,7 +11,7 @@ from .._orbits.options import (
 )
 from ._continue import add_range_model_flags, add_zoom_flag, checked_range, sampled_diagram
 from ._failures import report_partial
-from ._option_flags import add_option_flags, positive_int
+from ._option_flags import add_option_flags, flag_values, positive_int
 from ._orbits import model_at
 from ._outputs import add_output_flags, print_json, with_command
 
@@ -71,20 +71,24 @@ def run(args) -> int:
     return _cascade(args, model, y0, name, start, stop)
 
 
+def _levels(args, function: str) -> int:
+    """--levels, or else the default of `function` (cascade and doubling_curves, each in
+    its module of that name, differ)."""
+    return args.levels or signature_defaults(function, function)["levels"]
+
+
 def _cascade(args, model, y0, name, start, stop) -> int:
     from .._engine.result_files import write_result
     from .._orbits.cascade import cascade, extended_branches
 
-    levels = args.levels or signature_defaults("cascade", "cascade")["levels"]
     result = cascade(
         model,
         name,
         start,
         stop,
         y0=y0,
-        transient=args.transient,
-        levels=levels,
-        steps_per_period=args.steps_per_period,
+        levels=_levels(args, "cascade"),
+        **flag_values(args, ("transient", "steps_per_period")),
     )
     if args.out is not None:
         write_result(args.out, with_command(result.arrays(), args))
@@ -125,7 +129,7 @@ def _curves(args, model, y0, name, start, stop, spec) -> int:
     from .._orbits.doubling_curves import doubling_curves
 
     ((over, values),) = spec.axes.items()
-    levels = args.levels or signature_defaults("doubling_curves", "doubling_curves")["levels"]
+    levels = _levels(args, "doubling_curves")
     curves = doubling_curves(
         model,
         name,
@@ -135,9 +139,7 @@ def _curves(args, model, y0, name, start, stop, spec) -> int:
         values,
         levels=levels,
         y0=y0,
-        period=args.period,
-        transient=args.transient,
-        steps_per_period=args.steps_per_period,
+        **flag_values(args, ("period", "transient", "steps_per_period")),
     )
     if args.out is not None:
         write_result(args.out, with_command(curves.arrays(), args))

@@ -9,8 +9,8 @@ from .._core.errors import ConvergenceError
 from .._orbits.options import OrbitOptions, signature_defaults
 from ._failures import report_partial
 from ._grid_spec import GridSpec
-from ._model_flags import OrderedValues, add_model_flags
-from ._option_flags import add_option_flags
+from ._model_flags import IntervalOrValues, add_model_flags
+from ._option_flags import add_option_flags, flag_values
 from ._orbits import model_at, require_float64_flag
 from ._outputs import add_output_flags, check_out, check_writable, print_json, with_command
 from ._usage_error import UsageError
@@ -25,30 +25,27 @@ __all__ = [
 ]
 
 
-class _RangeOrValues(OrderedValues):
+class _RangeOrValues(IntervalOrValues):
     """A model flag that also takes `START:STOP` (two numbers): the continued range."""
 
-    def __call__(self, parser, namespace, text, option_string=None):
-        if text.count(":") == 1:
-            parts = text.split(":")
-            try:
-                start, stop = (float(p) for p in parts)
-            except ValueError:
-                parser.error(f"{option_string}: expected START:STOP with two numbers, got {text!r}")
-            if not (math.isfinite(start) and math.isfinite(stop)):
-                parser.error(f"{option_string}: START and STOP must be finite, got {text!r}")
-            if start == stop:
-                parser.error(f"{option_string}: START and STOP must differ, got {text!r}")
-            ranges = dict(getattr(namespace, "_ranges", {}))
-            ranges[self.dest] = (start, stop)
-            namespace._ranges = ranges
-            # Recorded in flag order like any value; GridSpec sees the two ends.
-            super().__call__(parser, namespace, f"{start!r},{stop!r}", option_string)
-            return
+    expected = "expected START:STOP with two numbers"
+    finite = "START and STOP must be finite"
+
+    def take_interval(self, parser, namespace, interval, text, option_string):
+        start, stop = interval
+        if start == stop:
+            parser.error(f"{option_string}: START and STOP must differ, got {text!r}")
+        ranges = dict(getattr(namespace, "_ranges", {}))
+        ranges[self.dest] = (start, stop)
+        namespace._ranges = ranges
+        # Recorded in flag order like any value; GridSpec sees the two ends.
+        super().take_values(parser, namespace, f"{start!r},{stop!r}", option_string)
+
+    def take_values(self, parser, namespace, text, option_string):
         ranges = dict(getattr(namespace, "_ranges", {}))
         ranges.pop(self.dest, None)
         namespace._ranges = ranges
-        super().__call__(parser, namespace, text, option_string)
+        super().take_values(parser, namespace, text, option_string)
 
 
 def _zoom(text: str):
@@ -220,11 +217,7 @@ def run(args) -> int:
         y,
         name,
         stop,
-        period=args.period,
-        ds=args.ds,
-        ds_max=args.ds_max,
-        max_points=args.max_points,
-        steps_per_period=args.steps_per_period,
+        **flag_values(args, ("period", "ds", "ds_max", "max_points", "steps_per_period")),
     )
     if args.out is not None:
         write_result(args.out, with_command(branch.arrays(), args))

@@ -15,7 +15,7 @@ import numpy as np
 from .._core.errors import InputError
 from ._grid_spec import GridSpec
 from ._model_flags import add_model_flags
-from ._option_flags import add_option_flags, given_options
+from ._option_flags import add_option_flags, flag_values, given_options
 from ._outputs import add_output_flags, check_out, command_attrs, print_json
 from ._run_time import add_force_flag, check_run_time
 from ._usage_error import UsageError
@@ -214,13 +214,9 @@ def _run_point(args, spec) -> int:
     grid = spec.grid(args)
     lam, spectrum, status = compute(
         grid,
-        method=args.method,
-        periods=args.periods,
-        transient=args.transient,
-        steps_per_period=args.steps_per_period,
-        d0=args.d0,
-        precision=args.precision,
-        t1=args.t1,
+        **flag_values(
+            args, ("method", "periods", "transient", "steps_per_period", "d0", "precision", "t1")
+        ),
     )
     failed = int(status != STATUS_OK)
     if failed:

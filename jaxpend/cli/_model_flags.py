@@ -12,6 +12,7 @@ exits with status 2, as argparse does.
 import argparse
 import math
 import re
+from typing import ClassVar
 
 import numpy as np
 
@@ -19,7 +20,14 @@ from .._core.errors import InputError
 from ..models._catalog import BUILT_IN, model_class, model_info
 from ._usage_error import UsageError
 
-__all__ = ["parse_values", "OrderedValues", "add_model_flags", "model_flags", "model_from_args"]
+__all__ = [
+    "parse_values",
+    "OrderedValues",
+    "IntervalOrValues",
+    "add_model_flags",
+    "model_flags",
+    "model_from_args",
+]
 
 
 def parse_values(text: str, flag: str) -> np.ndarray:
@@ -83,6 +91,36 @@ class OrderedValues(argparse.Action):
             order.remove(self.dest)
         order.append(self.dest)
         namespace._flag_order = order
+
+
+class IntervalOrValues(OrderedValues):
+    """A model flag that also takes `START:STOP` (one colon, two finite numbers): an
+    interval, whose meaning each command gives in `take_interval`; `expected` and `finite`
+    word its errors ("{flag}: {expected}, got {text!r}" for non-numbers, "{flag}:
+    {finite}, got ..." for non-finite ends). Any other form is an `OrderedValues` value,
+    taken by `take_values`."""
+
+    expected: ClassVar[str]
+    finite: ClassVar[str]
+
+    def __call__(self, parser, namespace, text, option_string=None):
+        parts = text.split(":")
+        if len(parts) != 2:
+            self.take_values(parser, namespace, text, option_string)
+            return
+        try:
+            start, stop = (float(p) for p in parts)
+        except ValueError:
+            parser.error(f"{option_string}: {self.expected}, got {text!r}")
+        if not (math.isfinite(start) and math.isfinite(stop)):
+            parser.error(f"{option_string}: {self.finite}, got {text!r}")
+        self.take_interval(parser, namespace, (start, stop), text, option_string)
+
+    def take_interval(self, parser, namespace, interval, text, option_string):
+        raise NotImplementedError
+
+    def take_values(self, parser, namespace, text, option_string):
+        super().__call__(parser, namespace, text, option_string)
 
 
 def add_model_flags(

@@ -9,7 +9,7 @@ from .._core.defaults import PRECISIONS
 from .._core.options import option_fields
 from .._engine.settings import SweepSettings
 
-__all__ = ["add_option_flags", "given_options", "positive_float", "positive_int"]
+__all__ = ["add_option_flags", "given_options", "flag_values", "positive_float", "positive_int"]
 
 
 def add_option_flags(
@@ -66,6 +66,13 @@ def given_options(args: argparse.Namespace, names) -> dict:
         if value is not None and value is not False:
             given[name] = value
     return given
+
+
+def flag_values(args: argparse.Namespace, names) -> dict:
+    """The values of the flags `names`, keyed by name: a library keyword and the flag that
+    sets it share one name (`max_iter` <- `--max-iter`), so a call passes them on as
+    `**flag_values(args, (...))`. Unlike `given_options`, defaults are passed too."""
+    return {name: getattr(args, name) for name in names}
 
 
 def positive_float(name: str):

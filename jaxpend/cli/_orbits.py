@@ -6,7 +6,7 @@ from .._core.errors import ConvergenceError
 from .._orbits.options import OrbitOptions, signature_defaults
 from ._grid_spec import GridSpec
 from ._model_flags import add_model_flags
-from ._option_flags import add_option_flags
+from ._option_flags import add_option_flags, flag_values
 from ._outputs import add_output_flags, check_out, print_json, with_command
 from ._usage_error import UsageError
 
@@ -82,11 +82,7 @@ def run(args) -> int:
     search = find_orbits(
         model,
         args.max_period,
-        seeds=args.seeds,
-        transient=args.transient,
-        tol=args.tol,
-        max_iter=args.max_iter,
-        steps_per_period=args.steps_per_period,
+        **flag_values(args, ("seeds", "transient", "tol", "max_iter", "steps_per_period")),
     )
     if args.out is not None:
         write_result(args.out, with_command(search.arrays(), args))
