@@ -47,24 +47,30 @@ class SearchRun:
     angles: tuple
 
 
+# The settings that a segment's program is compiled for, taken by its plan as they are.
+_PLANNED_SETTINGS = (
+    "segment",
+    "steps_per_period",
+    "solver",
+    "precision",
+    "max_period",
+    "min_repeat",
+    "consecutive",
+    "recurrences",
+    "locate",
+    "chaotic_hits",
+)
+
+
 def _plan(model, settings: AttractorSettings) -> QueuePlan:
     n = len(state_names_of(model))
     return QueuePlan(
         angles=angles_of(model),
         n=n,
         counts=settings.counts(n),
-        segment=settings.segment,
-        steps_per_period=settings.steps_per_period,
-        solver=settings.solver,
-        precision=settings.precision,
-        max_period=settings.max_period,
-        min_repeat=settings.min_repeat,
-        consecutive=settings.consecutive,
-        recurrences=settings.recurrences,
-        locate=settings.locate,
-        chaotic_hits=settings.chaotic_hits,
         periodic_entries=PERIODIC_ENTRIES,
         aperiodic_entries=APERIODIC_ENTRIES,
+        **{name: getattr(settings, name) for name in _PLANNED_SETTINGS},
     )
 
 

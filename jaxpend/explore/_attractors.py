@@ -240,13 +240,7 @@ def parse_attractors(kind: str, query: str):
 def basins(request: BasinsRequest):
     """The request's `jaxpend.Attractors` (one library call, through the engine)."""
     return _engine.attractor_basins(
-        request.model,
-        request.axis_x,
-        request.xs(),
-        request.axis_y,
-        request.ys(),
-        request.fixed,
-        max_periods=request.max_periods,
+        request.model, request.axes(), request.fixed, max_periods=request.max_periods
     )
 
 
@@ -254,8 +248,7 @@ def fractions(request: FractionsRequest):
     """The request's `jaxpend.Continuation` (one library call, through the engine)."""
     return _engine.attractor_fractions(
         request.model,
-        request.axis,
-        request.values(),
+        request.axes(),
         request.box,
         request.fixed,
         samples=request.samples,

@@ -192,33 +192,24 @@ def point_orbit(
     }
 
 
-def attractor_basins(
-    model_name: str,
-    axis_x: str,
-    values_x: np.ndarray,
-    axis_y: str,
-    values_y: np.ndarray,
-    fixed: dict,
-    *,
-    max_periods: int,
-):
-    """The attractors reached from the grid `axis_x` x `axis_y` of initial states (one
-    library call): a `jaxpend.Attractors`, labels of shape (len(values_x), len(values_y)).
-    `fixed`: every other field and initial-state value of the model."""
+def attractor_basins(model_name: str, axes: dict, fixed: dict, *, max_periods: int):
+    """The attractors reached from the grid `axes` {initial-state name: values} (two, in
+    order) of initial states (one library call): a `jaxpend.Attractors`, labels of shape
+    (len(values_x), len(values_y)). `fixed`: every other field and initial-state value
+    of the model."""
     fields, states = _fields_and_states(model_name, fixed)
     return jaxpend.find_attractors(
         MODELS[model_name](**fields),
         max_periods=max_periods,
         quiet=True,
-        **{axis_x: values_x, axis_y: values_y},
+        **axes,
         **states,
     )
 
 
 def attractor_fractions(
     model_name: str,
-    axis: str,
-    values: np.ndarray,
+    axes: dict,
     box: dict,
     fixed: dict,
     *,
@@ -227,9 +218,9 @@ def attractor_fractions(
     threshold: float,
     max_periods: int,
 ):
-    """The attractors' basin fractions over `axis` at `values` (one library call), from
-    `samples` random initial states in `box` {initial-state name: (lo, hi)}: a
-    `jaxpend.Continuation`."""
+    """The attractors' basin fractions over `axes` {parameter: values} (one library
+    call), from `samples` random initial states in `box` {initial-state name: (lo, hi)}:
+    a `jaxpend.Continuation`."""
     fields, states = _fields_and_states(model_name, fixed)
     return jaxpend.global_continuation(
         MODELS[model_name](**fields),
@@ -238,7 +229,7 @@ def attractor_fractions(
         threshold=threshold,
         max_periods=max_periods,
         quiet=True,
-        **{axis: values},
+        **axes,
         **{name: tuple(bounds) for name, bounds in box.items()},
         **states,
     )

@@ -193,6 +193,10 @@ class LineRequest(CachedRequest):
     def values(self) -> np.ndarray:
         return np.linspace(self.lo, self.hi, self.n)
 
+    def axes(self) -> dict:
+        """{axis: values}, as the library's drivers take a swept name."""
+        return {self.axis: self.values()}
+
 
 @dataclasses.dataclass(frozen=True)
 class OrbitRequest(LineRequest):
@@ -236,6 +240,10 @@ class GridRequest(CachedRequest):
 
     def ys(self) -> np.ndarray:
         return np.linspace(self.y_lo, self.y_hi, self.ny)
+
+    def axes(self) -> dict:
+        """{axis_x: xs, axis_y: ys}, in that order: the library's grid axes by name."""
+        return {self.axis_x: self.xs(), self.axis_y: self.ys()}
 
 
 @dataclasses.dataclass(frozen=True)

@@ -43,35 +43,41 @@ def _label(value):
     return f"{value:g}"
 
 
+# The oscillator's quantities, each labelled the same on every figure that draws it.
+_OSCILLATOR_AXES = {"ts": "time t (s)", "x": "position x (m)", "v": "velocity v (m/s)"}
+
+
+def _oscillator_curve(directory, name, osc, x, y, title, *, figsize):
+    """The oscillator's quantity `y` against `x` (names in `_OSCILLATOR_AXES`), written
+    as `name`."""
+    fig, ax = pyplot().subplots(figsize=figsize, dpi=_DPI, layout="constrained")
+    ax.plot(getattr(osc, x), getattr(osc, y), lw=1.2)
+    ax.set_xlabel(_OSCILLATOR_AXES[x])
+    ax.set_ylabel(_OSCILLATOR_AXES[y])
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    return _save(fig, directory, name)
+
+
 def oscillator_position(results, directory):
     """Paper fig. 2: x(t) of the spring oscillator."""
-    plt = pyplot()
     osc = results.oscillator
-    fig, ax = plt.subplots(figsize=(7, 4), dpi=_DPI, layout="constrained")
-    ax.plot(osc.ts, osc.x, lw=1.2)
-    ax.set_xlabel("time t (s)")
-    ax.set_ylabel("position x (m)")
-    ax.set_title(
-        f"Spring oscillator, k = {_label(osc.k)} N/m, m = {_label(osc.m)} kg (paper fig. 2)"
+    title = f"Spring oscillator, k = {_label(osc.k)} N/m, m = {_label(osc.m)} kg (paper fig. 2)"
+    return _oscillator_curve(
+        directory, "oscillator_position.png", osc, "ts", "x", title, figsize=(7, 4)
     )
-    ax.grid(alpha=0.3)
-    return _save(fig, directory, "oscillator_position.png")
 
 
 def oscillator_phase(results, directory):
     """Paper fig. 3: the oscillator's phase portrait, an ellipse, with its period."""
-    plt = pyplot()
     osc = results.oscillator
-    fig, ax = plt.subplots(figsize=(5.5, 5), dpi=_DPI, layout="constrained")
-    ax.plot(osc.x, osc.v, lw=1.2)
-    ax.set_xlabel("position x (m)")
-    ax.set_ylabel("velocity v (m/s)")
-    ax.set_title(
+    title = (
         f"Oscillator phase portrait (paper fig. 3)\n"
         f"measured period T = {osc.period:.4f} s (2 pi / 3 = {2 * np.pi / 3:.4f} s)"
     )
-    ax.grid(alpha=0.3)
-    return _save(fig, directory, "oscillator_phase.png")
+    return _oscillator_curve(
+        directory, "oscillator_phase.png", osc, "x", "v", title, figsize=(5.5, 5)
+    )
 
 
 def pendulum_angle(results, directory):
