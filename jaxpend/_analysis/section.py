@@ -23,7 +23,7 @@ from .._integration.one_pass import integrate_pass, wrap_angle
 from .._integration.simulate import batched_initial_state
 from .._integration.stepping import DEFAULT_SOLVER
 from ..models import cast_model
-from ..models._base import angles_of, state_names_of
+from ..models._base import state_names_of
 
 __all__ = ["Section", "stroboscope", "wrap_angle"]
 
@@ -111,10 +111,8 @@ def _stroboscope(model, y0, transient, samples, solver, steps_per_period):
     record = integrate_pass(
         model,
         y0,
-        angles=angles_of(model),
         transient=transient,
         periods=samples,
-        samples=samples,
         solver=solver,
         steps_per_period=steps_per_period,
     )

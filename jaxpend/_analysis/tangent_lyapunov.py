@@ -52,7 +52,6 @@ from .._integration.one_pass import integrate_pass
 from .._integration.simulate import batched_initial_state
 from .._integration.stepping import DEFAULT_SOLVER
 from ..models import cast_model
-from ..models._base import angles_of
 
 __all__ = ["LyapunovSpectrum", "tangent_lyapunov"]
 
@@ -271,7 +270,6 @@ def _tangent_lyapunov(
     record = integrate_pass(
         model,
         y0,
-        angles=angles_of(model),
         transient=transient,
         periods=periods,
         samples=samples,

@@ -40,6 +40,7 @@ from jaxtyping import Array, Bool, Float, Int
 
 from .._numerics.gram_schmidt import gram_schmidt, initial_tangents
 from .._numerics.runge_kutta import VectorFieldTerm
+from ..models._base import angles_of
 from .blocks import FLAT, AutoSchedule, BlockSchedule, advance_in_blocks
 from .settings import PassSettings, ReadsPassSettings
 from .stepping import PhaseTime, advance_one_period
@@ -275,10 +276,10 @@ def integrate_pass(
     model,
     y0: Float[Array, "n *batch"],  # noqa: F821 (jaxtyping shape)
     *,
-    angles: tuple[int, ...],
+    angles: tuple[int, ...] | None = None,
     transient: int,
     periods: int,
-    samples: int,
+    samples: int | None = None,
     k: int = 0,
     renormalize_every: int = 1,
     history: bool = False,
@@ -289,11 +290,15 @@ def integrate_pass(
     """The jit-able pass (see the module docstring); all counts and flags are static.
 
     `model` is a driven vector field with a `drive_period` (per member); `y0` the state at
-    t = 0, already in the working precision; `samples <= periods`; `renormalize_every`
-    divides `periods`. The four steps of `PassPlan` in one program, each loop whole.
+    t = 0, already in the working precision; `angles` its angle components (default the
+    model's own, `angles_of`); `samples <= periods` (default `periods`: a sample every
+    period of the window); `renormalize_every` divides `periods`. The four steps of
+    `PassPlan` in one program, each loop whole.
     `schedule` (`blocks.py`) is how the loops walk the batch: by default the one
     `schedule_for` picks for a batch on one device; it changes no result.
     """
+    angles = angles_of(model) if angles is None else angles
+    samples = periods if samples is None else samples
     settings = PassSettings(
         transient=transient,
         periods=periods,
