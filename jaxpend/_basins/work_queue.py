@@ -433,13 +433,9 @@ class _Queue:
                 if size < self.size:
                     self.resize(size, np.flatnonzero(self.member >= 0))
         # Members never finished (none: every slot ends by max_periods) stay running.
-        return QueueResult(
-            code=self.code,
-            attractor=self.attractor,
-            age=self.age,
-            segments=self.segments,
-            slot_periods=self.slot_periods,
-        )
+        # The queue keeps each field of its result under the field's name.
+        fields = dataclasses.fields(QueueResult)
+        return QueueResult(**{field.name: getattr(self, field.name) for field in fields})
 
 
 def run_queue(
