@@ -67,7 +67,8 @@ class SweepCommand:
     """One sweep subcommand.
 
     - `question`: the library's `SweepQuestion` (name, defaults, axes, driver).
-    - `help`, `description`: as argparse shows them; `out_default`: the npz name.
+    - `help`, `description`: as argparse shows them; `out_default`: --out's default
+      (None: the command's name as an npz, `period-map` -> `period_map.npz`).
     - `options`: `(flag, keyword, help)` switches for the question's own options.
     - `check(spec, args)`: an error message or None, for what only the command line
       asks (a figure needs certain axes), applied before any work.
@@ -81,10 +82,10 @@ class SweepCommand:
     question: SweepQuestion
     help: str
     description: str
-    out_default: str
     plot: Callable
     summary: Callable
     line: Callable
+    out_default: str | None = None
     options: tuple = ()
     check: Callable | None = None
     reports: tuple = ()
@@ -92,6 +93,11 @@ class SweepCommand:
     @property
     def name(self) -> str:
         return self.question.name
+
+    @property
+    def out_file(self) -> str:
+        """--out's default (see `out_default`)."""
+        return self.out_default or self.name.replace("-", "_") + ".npz"
 
     def add_parser(self, subparsers, model_name: str):
         parser = subparsers.add_parser(self.name, help=self.help, description=self.description)
@@ -115,8 +121,8 @@ class SweepCommand:
         add_force_flag(group)
         add_output_flags(
             parser,
-            out_default=self.out_default,
-            out_help=f"output (default {self.out_default}): .npz, .nc (netCDF-4) or .zarr "
+            out_default=self.out_file,
+            out_help=f"output (default {self.out_file}): .npz, .nc (netCDF-4) or .zarr "
             "(a Zarr store written chunk by chunk); .nc and .zarr need jaxpend[xarray]",
         )
         parser.set_defaults(func=self.run)
@@ -324,7 +330,6 @@ _COMMANDS = (
         "same integration. Writes the swept values by name, the samples per state component "
         "(n, samples), period, rotating, winding, status, the fixed parameters and, with "
         "--lyapunov, lambda_max (n,) and spectrum (n, k).",
-        out_default="bifurcation.npz",
         plot=_plotter("_orbit_diagram", "plot_orbit_diagram"),
         summary=lambda r, g: {
             "axis": next(iter(g.axes)),
@@ -346,7 +351,6 @@ _COMMANDS = (
         "(e.g. --A 1:1.5:200 --omega 0.5:0.8:200), and with --lyapunov the Lyapunov spectrum "
         "from the same integration. Writes both axes by name, period, winding, rotating, "
         "status, a cycle point per state component and the fixed parameters.",
-        out_default="period_map.npz",
         plot=_plotter("_maps", "plot_period_map"),
         summary=lambda r, g: {"period": r.period, "winding": r.winding, **_lyapunov_summary(r)},
         line=lambda r, g: (
@@ -362,7 +366,6 @@ _COMMANDS = (
         "on: its period, winding and stroboscopic cycle, matched across points up to phase. "
         "Writes both axes, label (0 = none found), period, winding, status, and per "
         "attractor its period, winding, cycle point and basin size.",
-        out_default="basins.npz",
         plot=_plotter("_maps", "plot_basins"),
         summary=lambda r, g: {
             "attractors": r.describe(),
@@ -388,7 +391,6 @@ _COMMANDS = (
         "--omega c:d:m) in one batched, chunked, resumable pass of the sweep engine, with "
         "the stroboscopic period detected from the same integration. Writes an npz with "
         "the axes, lambda_max, lambda_2, spectrum, period and winding over the grid.",
-        out_default="lyapunov_map.npz",
         check=_a_omega_plane_for_plot,
         plot=_plotter("_lyapunov", "plot_lyapunov_map"),
         summary=lambda r, g: {
