@@ -6,8 +6,9 @@ float64 and float32, with and without tangent vectors (history and renormalising
 2 periods included), for batches that no block size divides; the pass cut into
 segments as the engine runs it; and, in a subprocess with two host devices and XLA's
 loops compiled as single kernels (`HOISTED_LOOPS_FLAG`), the sweep drivers against the
-same sweeps computed here by the flat pass, its loops dispatched. Batches are small and runs short (8 steps per
-period, a few periods): what is tested is where the blocks are cut, which does not need
+same sweeps computed here by the flat pass, its loops dispatched. Batches are small and
+runs short (8 steps per period, a few periods): what is tested is where the blocks are
+cut, which does not need
 long runs, except for the one batch of 4096 members that guards the Gram-Schmidt sums,
 which XLA rounds otherwise from ~2048 members up than below.
 """

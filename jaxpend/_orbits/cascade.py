@@ -36,7 +36,6 @@ from .shooting import (
     _transient,
     angle_mask,
     orbit_points,
-    parameter_value,
     require_float64,
     with_parameter,
 )
@@ -244,7 +243,7 @@ def cascade(
     y0 = np.asarray(getattr(model, "initial_state", ()) if y0 is None else y0, float)
     if y0.shape != (n,) or not np.all(np.isfinite(y0)):
         raise InputError(f"y0 must be a finite state of shape ({n},), got {y0.shape}")
-    model = with_parameter(model, parameter, parameter_value(start))
+    model = with_parameter(model, parameter, float(start))
     steps = int(steps_per_period)
     made = provenance(
         model, solver=solver, steps_per_period=steps, transient=int(transient), tol=tol, t0=t0
@@ -355,7 +354,7 @@ def extended_branches(model, result: Cascade, stop: float, *, max_points: int = 
 
     branches = []
     for branch in result.branches:
-        start = with_parameter(model, result.parameter, parameter_value(branch.values[0]))
+        start = with_parameter(model, result.parameter, float(branch.values[0]))
         try:
             branches.append(
                 continue_orbit(

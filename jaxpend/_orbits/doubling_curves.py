@@ -29,7 +29,6 @@ from .shooting import (
     _transient,
     angle_mask,
     orbit_points,
-    parameter_value,
     require_float64,
     with_parameter,
 )
@@ -258,7 +257,7 @@ def doubling_curves(
     span = abs(stop - start)
     ds = span / 100 if ds is None else float(ds)
     y0 = np.asarray(getattr(model, "initial_state", ()) if y0 is None else y0, float)
-    models = _member_models(with_parameter(model, parameter, parameter_value(start)), over, values)
+    models = _member_models(with_parameter(model, parameter, float(start)), over, values)
     # The attractor of each member at start, and its period (<= 8).
     landed = _transient(models, np.tile(y0, (m, 1)), int(transient), solver, steps, t0)
     points = orbit_points(models, None, None, landed, 9, solver, steps, t0)

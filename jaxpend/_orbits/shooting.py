@@ -47,7 +47,6 @@ __all__ = [
     "stroboscopic_map",
     "monodromy",
     "with_parameter",
-    "parameter_value",
     "orbit_points",
     "require_float64",
     "angle_mask",
@@ -262,15 +261,12 @@ def _transient(model, ys, periods, solver, steps, t0):
     return orbit_points(model, None, None, ys, 2, solver, steps, t0, periods=periods)[:, 1]
 
 
-def parameter_value(value) -> jax.Array:
-    """A parameter value as the orbit code sets it: a float64 array, not weakly typed.
-
-    The continuation sets each step's parameter from float64 arrays; a value made from a
-    Python float would be weakly typed, which is another program to trace and compile
-    for the same arithmetic (the orbit code is float64 only)."""
-    return jnp.asarray(float(value), jnp.float64)
-
-
 def with_parameter(model, name, value):
-    """The model with parameter `name` set to `value` (a traced scalar is fine)."""
+    """The model with parameter `name` set to `value` (a traced scalar is fine).
+
+    A Python number becomes a float64 array, as the continuation's own steps set the
+    parameter: weakly typed, it would be another program to trace and compile for the
+    same arithmetic (the orbit code is float64 only)."""
+    if isinstance(value, (int, float)):
+        value = jnp.asarray(float(value), jnp.float64)
     return eqx.tree_at(lambda m: getattr(m, name), model, value)
