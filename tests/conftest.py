@@ -57,41 +57,40 @@ settings.register_profile("jaxpend", deadline=None)
 settings.load_profile("jaxpend")
 
 
-# The CPU seconds of each module in a cold session on the 2-core machine (process and
-# subprocesses, measured at 8ee8b1d), rounded. Under `-n 2 --dist loadscope` a module runs
-# whole on one worker; handed out longest first (`--no-loadscope-reorder`, pyproject.toml),
-# the workers finish on short modules at about the same time instead of one waiting for
-# the other's last long module. A module not listed counts as a short one (it goes last,
-# in collection order); the list is a schedule, not a check: a stale entry only costs
-# balance.
+# The seconds of each module in a cold `-n 2` session on the 2-core machine (its tests'
+# wall time, subprocesses included: `benchmarks/suite_compiles.py`), rounded. Under
+# `-n 2 --dist loadscope` a module runs whole on one worker; handed out longest first
+# (`--no-loadscope-reorder`, pyproject.toml), the workers finish on short modules at
+# about the same time instead of one waiting for the other's last long module. A module
+# not listed counts as a short one (it goes last, in collection order); the list is a
+# schedule, not a check: a stale entry only costs balance.
 _MODULE_SECONDS = {
-    "test_continuation.py": 81,
-    "test_segments.py": 53,
-    "test_solve.py": 53,
-    "test_fixed_steps.py": 51,
-    "test_lyapunov.py": 40,
-    "test_engine.py": 40,
-    "test_same_bytes.py": 39,
-    "test_models.py": 36,
-    "test_kernel_schedule.py": 32,
-    "test_reliability.py": 31,
-    "test_tutorial.py": 30,
-    "test_paper.py": 28,
+    "test_continuation.py": 55,
+    "test_same_bytes.py": 40,
+    "test_segments.py": 39,
+    "test_engine.py": 35,
+    "test_tutorial.py": 35,
+    "test_paper.py": 33,
+    "test_models.py": 33,
+    "test_solve.py": 31,
+    "test_fixed_steps.py": 29,
+    "test_lyapunov.py": 28,
+    "test_startup.py": 28,
     "test_orbits.py": 26,
-    "test_runge_kutta.py": 22,
-    "test_startup.py": 21,
-    "test_explore_api.py": 21,
-    "test_attractors.py": 20,
-    "test_distributed.py": 19,
-    "test_labelled.py": 19,
-    "test_unrolled_step.py": 18,
-    "test_sweep.py": 12,
-    "test_robustness.py": 12,
-    "test_cli_fuzz.py": 12,
-    "test_cli_attractors.py": 11,
-    "test_model_properties.py": 11,
-    "test_periods.py": 9,
-    "test_cli_errors.py": 8,
+    "test_kernel_schedule.py": 25,
+    "test_runge_kutta.py": 24,
+    "test_reliability.py": 20,
+    "test_distributed.py": 20,
+    "test_explore_api.py": 19,
+    "test_attractors.py": 18,
+    "test_unrolled_step.py": 17,
+    "test_sweep.py": 15,
+    "test_explore_browser.py": 14,
+    "test_explore_attractors.py": 12,
+    "test_cli_fuzz.py": 10,
+    "test_cli_errors.py": 9,
+    "test_model_properties.py": 8,
+    "test_labelled.py": 8,
 }
 
 

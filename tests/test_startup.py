@@ -25,6 +25,10 @@ for argv in json.loads(sys.argv[1]):
     print(json.dumps({"code": code, "heavy": heavy, "stderr": err.getvalue()}))
 """
 
+# The one simulate of this file's command lines, so that only the first compiles it (the
+# session's compilation cache): 3000 members, for the JSON larger than a pipe holds.
+SIMULATE = ["simulate", "--A", "1.3:1.4:3000", "--t1", "5", "--n-save", "4"]
+
 ANSWERED_WITHOUT_JAX = [
     (["--help"], 0),
     (["bifurcation", "--model", "duffing", "--help"], 0),
@@ -97,7 +101,7 @@ def test_simulate_at_default_settings_imports_no_diffrax(tmp_path):
     lineax; an adaptive run, after it in the same process, does (its controller is
     diffrax's)."""
     out = str(tmp_path / "s.npz")
-    default = ["simulate", "--A", "1.3:1.4:3", "--t1", "5", "--n-save", "4", "--out", out]
+    default = [*SIMULATE, "--out", out]
     first, adaptive = _probes([default, [*default, "--rtol", "1e-8"]])
     assert first["code"] == 0, first["stderr"]
     heavy = first["heavy"]
@@ -111,18 +115,18 @@ def test_the_command_exits_quickly_with_its_output_and_files_complete(tmp_path):
     """`python -m jaxpend` as a user runs it: what the command prints and writes is all
     there when the process has ended, with the right exit status."""
     out = tmp_path / "s.npz"
-    command = [sys.executable, "-m", "jaxpend", "simulate", "--A", "1.3:1.4:3", "--t1", "5"]
+    command = [sys.executable, "-m", "jaxpend", *SIMULATE]
     done = subprocess.run(
-        [*command, "--n-save", "4", "--out", str(out), "--json"],
+        [*command, "--out", str(out), "--json"],
         capture_output=True,
         text=True,
         env=cli_env(),
         timeout=120,
     )
     assert done.returncode == 0, done.stderr
-    assert json.loads(done.stdout)["grid_shape"] == [3]
+    assert json.loads(done.stdout)["grid_shape"] == [3000]
     with np.load(out) as data:
-        assert data["ys"].shape == (3, 4, 2) and np.all(np.isfinite(data["ys"]))
+        assert data["ys"].shape == (3000, 4, 2) and np.all(np.isfinite(data["ys"]))
     bad = subprocess.run(
         [sys.executable, "-m", "jaxpend", "bifurcation", "--A", "1.3"],
         capture_output=True,
@@ -145,9 +149,9 @@ def test_a_reader_that_goes_away_ends_the_command_silently(tmp_path):
     out = tmp_path / "s.npz"
     # 3000 members: the JSON (their A values) is larger than a pipe holds, so the
     # command is still writing when the reader leaves.
-    command = [sys.executable, "-m", "jaxpend", "simulate", "--A", "1.3:1.4:3000", "--t1", "5"]
+    command = [sys.executable, "-m", "jaxpend", *SIMULATE]
     reader = subprocess.Popen(
-        [*command, "--n-save", "4", "--out", str(out), "--json"],
+        [*command, "--out", str(out), "--json"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         env=cli_env(),
