@@ -20,7 +20,7 @@ PAPER = {"g": 10.0, "L": 10.0, "beta": 0.5, "A": 1.0, "omega": 2.0 / 3.0}
 # observables is one compiled program, so only its first use in a session compiles it.
 # Most of the suite's time is compiling (tests/conftest.py).
 SHORT_SWEEP = {"transient": 20, "samples": 16}
-SHORT_SWEEP_FLAGS = ["--transient", "20", "--samples", "16"]
+SHORT_SWEEP_FLAGS = [word for k, v in SHORT_SWEEP.items() for word in (f"--{k}", str(v))]
 
 
 def pendulum_rhs(g=10.0, L=10.0, beta=0.5, A=1.0, omega=2.0 / 3.0):

@@ -12,7 +12,7 @@ import os
 
 import numpy as np
 import pytest
-from helpers import round_trip_every_format
+from helpers import SHORT_SWEEP, SHORT_SWEEP_FLAGS, round_trip_every_format
 
 import jaxpend
 
@@ -27,7 +27,7 @@ FORMATS = ("npz", "nc", "zarr")
 A = np.linspace(1.3, 1.5, 24)
 # The short lyapunov sweep of tests/test_engine.py (one compiled program for both: at
 # most 16 members a chunk is one padded chunk on the session's two devices).
-SMALL = dict(transient=20, samples=16, chunk_size=8)
+SMALL = dict(**SHORT_SWEEP, chunk_size=8)
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +38,7 @@ def orbit_diagram():
 @needs_extra
 def test_sweep_round_trips_with_its_grid_and_attributes(orbit_diagram, tmp_path):
     ds = round_trip_every_format(orbit_diagram, tmp_path, "sweep")
-    assert dict(ds.sizes) == {"A": 24, "sample": 16, "exponent": 2}
+    assert dict(ds.sizes) == {"A": 24, "sample": SHORT_SWEEP["samples"], "exponent": 2}
     np.testing.assert_array_equal(ds.A.values, A)
     assert ds.A.attrs == {"long_name": "drive amplitude", "units": "rad/s^2"}
     assert ds.theta.dims == ("A", "sample") and ds.theta.attrs["units"] == "rad"
@@ -49,7 +49,7 @@ def test_sweep_round_trips_with_its_grid_and_attributes(orbit_diagram, tmp_path)
         "g": 10.0,
         "solver": "Dopri8",
         "steps_per_period": 32,
-        "transient": 20,
+        "transient": SHORT_SWEEP["transient"],
     }.items():
         assert ds.attrs[name] == value, name
     assert ds.attrs["jaxpend_version"] == jaxpend.__version__
@@ -304,7 +304,7 @@ def test_workers_starting_together_make_one_store(orbit_diagram, tmp_path):
 def test_cli_writes_every_format_with_its_command(tmp_path):
     from jaxpend.cli import main
 
-    flags = ["bifurcation", "--A", "1.3:1.5:24", "--transient", "20", "--samples", "16"]
+    flags = ["bifurcation", "--A", "1.3:1.5:24", *SHORT_SWEEP_FLAGS]
     flags += ["--lyapunov", "--quiet"]  # the program of `orbit_diagram`
     datasets = {}
     for kind in FORMATS:
