@@ -106,12 +106,11 @@ def test_blocks_in_segments_give_the_one_program_pass():
     whole = _pass(FLAT, model, y0, solver=heun, **settings)
     pass_settings = PassSettings(precision="float64", solver=heun, **settings)
     plan = PassPlan(pass_settings, (0,), schedule=BlockSchedule(16))
-    transient, window = jax.jit(plan.advance_transient), jax.jit(plan.advance_window)
+    advance = jax.jit(plan.advance, static_argnums=0)
     carry = jax.jit(plan.start)(model, y0)
-    for start, stop in ((0, 2), (2, 5)):
-        carry = transient(model, carry, start, stop)
-    for start, stop in ((0, 1), (1, 3)):
-        carry = window(model, carry, start, stop)
+    assert plan.loops == (5 + 3,)  # no tangents: the transient and the window in one loop
+    for start, stop in ((0, 2), (2, 5), (5, 6), (6, 8)):
+        carry = advance(0, model, carry, start, stop)
     record = jax.jit(plan.finish)(carry)
     _assert_same_bits(whole, {name: getattr(record, name) for name in RECORD})
 

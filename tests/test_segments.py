@@ -31,7 +31,7 @@ from jaxpend.models._base import angles_of
 
 A_VALUES = np.linspace(1.40, 1.48, 8)
 # 41 + 23 periods: no segment length used below (3, 5, 7, 13) divides either, nor the
-# 22 periods of the window's loop without tangents (the last period is `finish`'s).
+# 63 periods of the one loop without tangents (41 + 22: the last period is `finish`'s).
 SETTINGS = dict(transient=41, samples=10, periods=23)
 
 
@@ -75,13 +75,13 @@ def test_pass_with_history_in_segments_is_the_one_program_pass_bit_for_bit():
     whole = jax.jit(lambda model, y0: integrate_pass(model, y0, **settings))(model, y0)
     # Each step its own program, the bounds traced and the carry donated, as the engine
     # runs them; the transient cut every 7 periods, the window every 5.
-    advance_transient = jax.jit(plan.advance_transient, donate_argnums=1)
-    advance_window = jax.jit(plan.advance_window, donate_argnums=1)
+    advance = jax.jit(plan.advance, static_argnums=0, donate_argnums=2)
     carry = jax.jit(plan.start)(model, y0)
+    assert plan.loops == (plan.transient, plan.window_loop)  # with tangents, two loops
     for start, stop in _cuts(plan.transient, 7):
-        carry = advance_transient(model, carry, start, stop)
+        carry = advance(0, model, carry, start, stop)
     for start, stop in _cuts(plan.window_loop, 5):
-        carry = advance_window(model, carry, start, stop)
+        carry = advance(1, model, carry, start, stop)
     cut = jax.jit(plan.finish)(carry)
     names = ("samples", "turns", "log_stretch", "history", "finite")
     _assert_same_bits(
@@ -134,19 +134,22 @@ def test_sweep_in_segments_is_the_one_program_sweep_bit_for_bit(name, segments, 
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # e.g. a donated buffer that could not be used
         cut = driver(**keywords, quiet=False)
-    window = SETTINGS["periods"] - (name != "lyapunov-map")  # the last period only with tangents
-    assert cuts == [(0, a, b) for a, b in _cuts(41, 13)] + [(1, a, b) for a, b in _cuts(window, 13)]
+    if name == "lyapunov-map":  # with tangents: the transient, then the window
+        expected = [(0, a, b) for a, b in _cuts(41, 13)] + [(1, a, b) for a, b in _cuts(23, 13)]
+    else:  # one loop: the transient and the window but its last period (`finish`'s)
+        expected = [(0, a, b) for a, b in _cuts(41 + 22, 13)]
+    assert cuts == expected
     _assert_same_bits(whole.data, cut.data)
     assert capsys.readouterr().err.count("\n") == len(cuts)  # a line per segment, the last
 
 
 def test_progress_moves_within_one_chunk_with_the_time_left(segments, capsys):
     # One chunk of 8 members, the orbit diagram above (its compiled segments), in
-    # segments of 3 periods: 14 of the transient's 41 periods, 8 of the window's 22.
+    # segments of 3 periods: 21 of its one loop's 63 (the transient's 41, the window's 22).
     cuts = segments(3)
     jaxpend.bifurcation(A=A_VALUES, **SETTINGS, quiet=False)
     lines = capsys.readouterr().err.splitlines()
-    assert len(cuts) == 14 + 8 and lines[-1].startswith("bifurcation: 8/8 points (100%)")
+    assert len(cuts) == 21 and lines[-1].startswith("bifurcation: 8/8 points (100%)")
     shares = [float(line.split("(")[1].split("%")[0]) for line in lines[:-1]]
     # A report per segment but the last (which `collect` waits for), each further on,
     # with a time left.

@@ -124,29 +124,27 @@ class SweepKernel(ReadsPassSettings):
 
     @property
     def loops(self) -> tuple[tuple[int, int], ...]:
-        """`(periods, cost of one)` of the transient and the window loop, in steps x
+        """`(periods, cost of one)` of each of the pass's loops (`PassPlan.loops`: one
+        without tangents, the transient and the window with them), in steps x
         vector-field evaluations per step (1, +1 per tangent vector) of one member: what
         the engine cuts into segments and weighs its progress by."""
         plan = self.plan
         steps = self.settings.steps_per_period
-        return (
-            (plan.transient, steps),
-            (plan.window_loop, steps * (1 + plan.k)),
-        )
+        costs = (steps,) if not plan.k else (steps, steps * (1 + plan.k))
+        return tuple(zip(plan.loops, costs))
 
     def start(self, model, y0) -> PassCarry:
         """The pass's carry at t = 0 for a chunk (`y0` cast to the working precision)."""
         return self.plan.start(model, jnp.asarray(y0, resolve_dtype(self.precision)))
 
     def advance(self, loop: int, model, carry: PassCarry, start, stop) -> PassCarry:
-        """Periods `start` to `stop` of loop `loop` (0: the transient, 1: the window, as
-        in `loops`); the bounds may be traced, so one program serves every segment."""
+        """Periods `start` to `stop` of loop `loop` (an index into `loops`); the bounds
+        may be traced, so one program serves every segment."""
         model = cast_model(model, resolve_dtype(self.precision))
-        advance = (self.plan.advance_transient, self.plan.advance_window)[loop]
-        return advance(model, carry, start, stop)
+        return self.plan.advance(loop, model, carry, start, stop)
 
     def finish(self, model, carry: PassCarry) -> dict:
-        """`{name: (n, *trailing)}`, status included, from the carry after both loops."""
+        """`{name: (n, *trailing)}`, status included, from the carry after all the loops."""
         model = cast_model(model, resolve_dtype(self.precision))
         record = self.plan.finish(carry)
         out = {}

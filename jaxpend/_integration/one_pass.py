@@ -16,14 +16,22 @@ Memory is the same whatever the number of periods: the loops carry the state, th
 tangents and fixed-size buffers (samples, and the history only when it is asked for,
 which the caller counts in its memory check), never a series as long as the run.
 
-**Segments.** The pass is four steps, `PassPlan.start`, `advance_transient`,
-`advance_window` and `finish`, with the loops' carry (`PassCarry`) handed from one to the
-next. `integrate_pass` runs them in one program; the sweep engine may instead run each
-loop as several segments `[start, stop)` of periods, one program each, with the carry
-left on the device, to report progress within a long chunk (`_sweep.py`). The results
-are the same to the last bit: a segment runs the same loop body, whose arithmetic reads
-the period index only to place samples and renormalisations (`advance_one_period`
-ignores it), so where a loop is cut changes nothing.
+**Loops.** Without tangents the transient and the window are one loop over all the
+pass's periods, whose body records a period only from the first sample on (earlier
+periods write slot 0 of the buffers, which the first recorded period overwrites): the
+Runge-Kutta step, most of the program, is then compiled once instead of twice, and the
+state's arithmetic is the same in every period either way. With tangents the transient
+advances the state alone and the window the state and its tangents: two loops, two
+bodies.
+
+**Segments.** The pass is its steps, `PassPlan.start`, `advance` over each of its
+`loops`, and `finish`, with the loops' carry (`PassCarry`) handed from one to the next.
+`integrate_pass` runs them in one program; the sweep engine may instead run each loop
+as several segments `[start, stop)` of periods, one program each, with the carry left
+on the device, to report progress within a long chunk (`_engine/executor.py`). The
+results are the same to the last bit: a segment runs the same loop body, whose
+arithmetic reads the period index only to place samples and renormalisations
+(`advance_one_period` ignores it), so where a loop is cut changes nothing.
 
 Angles are wrapped once per period, which changes nothing in the dynamics (a model's
 field is 2 pi-periodic in its angles, see `DrivenModel`) and keeps them where floats are
@@ -113,7 +121,7 @@ def _period_terms(model, y, k):
 @dataclasses.dataclass(frozen=True)
 class PassPlan(ReadsPassSettings):
     """One pass: its `settings` (`PassSettings`: transient, window, samples, method),
-    what the model and the observables add to them, and its four steps (module
+    what the model and the observables add to them, and its steps (module
     docstring).
 
     - `angles`: the state components that are angles (wrapped once per period).
@@ -128,7 +136,7 @@ class PassPlan(ReadsPassSettings):
     k: int = 0
     renormalize_every: int = 1
     history: bool = False
-    # How the two loops walk the batch (`blocks.py`): by default the schedule that
+    # How the loops walk the batch (`blocks.py`): by default the schedule that
     # `schedule_for` picks for the batch, the backend and every local device, as the
     # sweep engine shards a chunk; the arithmetic of each member is the same either way.
     schedule: BlockSchedule | AutoSchedule = AutoSchedule()
@@ -138,6 +146,15 @@ class PassPlan(ReadsPassSettings):
         """Periods the window's loop runs: `periods`, or `periods - 1` without tangents
         (the last period would only carry the state past the last sample)."""
         return self.periods if self.k else self.periods - 1
+
+    @property
+    def loops(self) -> tuple[int, ...]:
+        """Periods of each of the pass's loops, in the order they run (module
+        docstring, "Loops"): without tangents one loop, the transient and the window's
+        loop together; with tangents the transient, then the window."""
+        if self.k:
+            return (self.transient, self.window_loop)
+        return (self.transient + self.window_loop,)
 
     @property
     def ring(self) -> int:
@@ -169,25 +186,26 @@ class PassPlan(ReadsPassSettings):
         n, members = carry.y.shape
         return self.schedule.resolve(members, n * (1 + self.k))
 
-    def advance_transient(self, model, carry: PassCarry, start, stop) -> PassCarry:
-        """Transient periods `start` to `stop` (0 <= start <= stop <= transient) of the
-        state alone. The bounds may be traced: one compiled segment serves them all."""
-        return advance_in_blocks(
-            self._advance_transient, self.block_schedule(carry), model, carry, start, stop
-        )
-
-    def advance_window(self, model, carry: PassCarry, start, stop) -> PassCarry:
-        """Window periods `start` to `stop` (0 <= start <= stop <= window_loop), recording
-        samples, turns, stretches and history. The bounds may be traced."""
+    def advance(self, loop: int, model, carry: PassCarry, start, stop) -> PassCarry:
+        """Periods `start` to `stop` (0 <= start <= stop <= loops[loop]) of loop `loop`,
+        recording samples, turns, stretches and history where the window is. The
+        bounds may be traced: one compiled segment serves them all."""
         schedule = self.block_schedule(carry)
-        if self.k:
-            # The loop over periods outside and the blocks inside it, so that Gram-Schmidt
-            # runs over the whole batch, as before: XLA emits its sums over the state's
-            # components with other roundings for other batch sizes (1024 members round
-            # otherwise than 4096), so a block of its own would change the exponents'
-            # last bits. The 8 or 32 steps of a period are what the blocks keep in cache.
-            return self._advance_window(model, carry, start, stop, schedule)
-        return advance_in_blocks(self._advance_window, schedule, model, carry, start, stop)
+        if not self.k:
+            # One loop: the window's body, recording from the pass's first sample on.
+            first_sample = self.transient + self.periods - self.samples
+            return advance_in_blocks(
+                self._advance_window, schedule, model, carry, start, stop, first_sample
+            )
+        if loop == 0:
+            return advance_in_blocks(self._advance_transient, schedule, model, carry, start, stop)
+        # The loop over periods outside and the blocks inside it, so that Gram-Schmidt
+        # runs over the whole batch, as before: XLA emits its sums over the state's
+        # components with other roundings for other batch sizes (1024 members round
+        # otherwise than 4096), so a block of its own would change the exponents' last
+        # bits. The 8 or 32 steps of a period are what the blocks keep in cache.
+        first_sample = self.periods - self.samples
+        return self._advance_window(model, carry, start, stop, first_sample, schedule)
 
     def _advance_transient(self, model, carry: PassCarry, start, stop) -> PassCarry:
         state_term, _ = _period_terms(model, carry.y, 0)
@@ -203,12 +221,15 @@ class PassPlan(ReadsPassSettings):
             y=y, tangents=carry.tangents, log_stretch=carry.log_stretch, buffers=carry.buffers
         )
 
-    def _advance_window(self, model, carry: PassCarry, start, stop, schedule=FLAT) -> PassCarry:
-        # `schedule`: the blocks of each period's steps with tangents (`advance_window`).
+    def _advance_window(
+        self, model, carry: PassCarry, start, stop, first_sample, schedule=FLAT
+    ) -> PassCarry:
+        # Periods are counted from the loop's own start (the window's, with tangents; the
+        # pass's, without), `first_sample` the first one recorded; `schedule`: the blocks
+        # of each period's steps with tangents (`advance`).
         k, ring, angles = self.k, self.ring, self.angles
         renormalize_every, history = self.renormalize_every, self.history
         solver, steps_per_period = self.settings.stepper, self.settings.steps_per_period
-        first_sample = self.periods - self.samples
         state_term, _ = _period_terms(model, carry.y, 0)
 
         def advance_with_tangents(model, state, j):
@@ -218,12 +239,12 @@ class PassPlan(ReadsPassSettings):
         def one_period(j, carry):
             y, tangents, log_stretch, buffers = carry
             # Periods before the recorded ones write slot 0, which the first recorded
-            # period overwrites: one loop body for the whole window, compiled once.
+            # period overwrites: one loop body for the whole loop, compiled once.
             slot = jnp.clip(j - first_sample, 0, ring - 1)
             buffers = dict(buffers)
             buffers["samples"] = jax.lax.dynamic_update_index_in_dim(buffers["samples"], y, slot, 0)
-            # The period index given on is the window's own, j, not transient + j: by
-            # periodicity no step reads it, and this keeps the transient out of the
+            # With tangents the period index is the window's own, j, not transient + j:
+            # by periodicity no step reads it, and this keeps the transient out of the
             # traced program, so windows that differ only in their transient share one
             # compiled segment (a persistent-cache hit).
             if k:
@@ -296,7 +317,7 @@ def integrate_pass(
     `model` is a driven vector field with a `drive_period` (per member); `y0` the state at
     t = 0, already in the working precision; `angles` its angle components (default the
     model's own, `angles_of`); `samples <= periods` (default `periods`: a sample every
-    period of the window); `renormalize_every` divides `periods`. The four steps of
+    period of the window); `renormalize_every` divides `periods`. The steps of
     `PassPlan` in one program, each loop whole.
     `schedule` (`blocks.py`) is how the loops walk the batch: by default the one
     `schedule_for` picks for a batch on one device; it changes no result.
@@ -320,6 +341,6 @@ def integrate_pass(
         schedule=schedule,
     )
     carry = plan.start(model, y0)
-    carry = plan.advance_transient(model, carry, 0, transient)
-    carry = plan.advance_window(model, carry, 0, plan.window_loop)
+    for loop, periods in enumerate(plan.loops):
+        carry = plan.advance(loop, model, carry, 0, periods)
     return plan.finish(carry)
