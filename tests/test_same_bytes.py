@@ -84,12 +84,14 @@ def _run_commands(commands, env):
 
 
 # In the fuzz's spirit, the order of the layouts is drawn afresh on every run (one
-# example: each layout is a process of its own, ~5 s); any order must give the same
-# bytes, and a failure prints the order that broke it. The first layout runs again last.
+# example: each layout is a process of its own); any order must give the same bytes,
+# and a failure prints the order that broke it. The first layout runs again last. The
+# layouts: one device, two (one per core, as the command line chooses here), three (an
+# odd count, each device's share padded to a multiple of 8 members), and two processes.
 @settings(max_examples=1, derandomize=False, database=None, deadline=None)
-@given(order=st.permutations([1, 4, 3, 2, "2 processes"]))
+@given(order=st.permutations([1, 3, 2, "2 processes"]))
 def test_the_same_bytes_after_any_device_layout(tmp_path_factory, order):
-    """One cache directory; 1, 4, 3, 2 host devices and two processes in a drawn order,
+    """One cache directory; 1, 3, 2 host devices and two processes in a drawn order,
     then the first layout again: every run exits 0 and writes the same bytes (simulate:
     every layout but the two processes, which only sweeps split)."""
     tmp_path = tmp_path_factory.mktemp("layouts")

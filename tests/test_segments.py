@@ -208,8 +208,13 @@ def test_tqdm_bar_takes_fractions_of_a_chunk(monkeypatch):
     assert "probe" in terminal.getvalue()
 
 
+# Whether a segment needs a program of its own, and whether the programs are cached,
+# does not depend on the method: Heun steps (its programs compile about three times
+# faster than Dopri8's, which test_sweep_in_segments_is_the_one_program_sweep_bit_for_bit
+# segments in this process).
 _SEGMENTED = """
 import json, sys
+import diffrax
 import numpy as np
 from jaxpend.cli._compile_cache import compile_counter, enable_compile_cache
 enable_compile_cache()
@@ -219,7 +224,7 @@ every = int(sys.argv[1])
 engine.SEGMENTED_FROM_SECONDS = 0.0
 engine._SegmentClock.periods = lambda self, cost: every
 result = jaxpend.bifurcation(A=np.linspace(1.40, 1.48, 8), lyapunov=True, quiet=False,
-                             transient=41, samples=10, periods=23)
+                             transient=41, samples=10, periods=23, solver=diffrax.Heun())
 np.savez(sys.argv[2], **result.data)
 print(json.dumps(counts))
 """
@@ -248,7 +253,7 @@ def test_segments_on_two_devices_compile_once_and_are_cached(tmp_path, monkeypat
     (first, once), (second, cut) = runs
     assert first["compiles"] >= 4  # start, a segment of each loop, finish
     assert second["compiles"] == 0 and second["cache_hits"] == first["programs"]
-    keywords = dict(transient=41, samples=10, periods=23)
+    keywords = dict(transient=41, samples=10, periods=23, solver=diffrax.Heun())
     first = jax.local_devices()[:1]
     monkeypatch.setattr(jax, "local_devices", lambda *args, **kwargs: first)
     whole = jaxpend.bifurcation(A=np.linspace(1.40, 1.48, 8), lyapunov=True, **keywords)

@@ -99,10 +99,12 @@ def test_the_catalog_reads_what_the_classes_say():
 def test_simulate_at_default_settings_imports_no_diffrax(tmp_path):
     """The default path (constant steps, Dopri8) needs none of diffrax, optimistix or
     lineax; an adaptive run, after it in the same process, does (its controller is
-    diffrax's)."""
+    diffrax's). What is imported does not depend on the batch, so the adaptive run,
+    which compiles and runs `diffeqsolve` for every member, has two."""
     out = str(tmp_path / "s.npz")
     default = [*SIMULATE, "--out", out]
-    first, adaptive = _probes([default, [*default, "--rtol", "1e-8"]])
+    adaptive = ["simulate", "--A", "1.3:1.4:2", "--t1", "5", "--n-save", "4", "--rtol", "1e-8"]
+    first, adaptive = _probes([default, [*adaptive, "--out", str(tmp_path / "a.npz")]])
     assert first["code"] == 0, first["stderr"]
     heavy = first["heavy"]
     assert "jax" in heavy and "diffrax" not in heavy and "optimistix" not in heavy, heavy
