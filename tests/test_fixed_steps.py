@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import jaxpend
-from jaxpend._integration.diffrax_solvers import DiffraxStepping, UnrolledDopri8
+from jaxpend._integration.diffrax_solvers import DiffraxStepping
 from jaxpend._integration.fixed_steps import constant_step_plan, solve_constant_steps
 from jaxpend._numerics.runge_kutta import DOPRI8, state_shaped
 from jaxpend.models import cast_model
@@ -55,22 +55,24 @@ def test_plan_merges_a_last_step_shorter_than_a_millionth_of_dt():
 
 
 _OWN_DOPRI8 = (diffrax.Dopri8(), DOPRI8)
-_UNROLLED_DOPRI8 = (UnrolledDopri8(), DiffraxStepping(UnrolledDopri8()))
 _TSIT5 = (diffrax.Tsit5(), DiffraxStepping(diffrax.Tsit5()))
 _HEUN = (diffrax.Heun(), DiffraxStepping(diffrax.Heun()))
 
 
-# Every solver in float64; float32 for jaxpend's own Dopri8 and for one diffrax solver
+# Every tableau in float64; float32 for jaxpend's own Dopri8 and for one diffrax solver
 # behind DiffraxStepping (Tsit5: first-same-as-last, with its own dense output). The
 # loop's float32 arithmetic (times, saves) is the same for every method, and the
-# wrapper's too; the unrolled Dopri8 behind the wrapper equals DOPRI8 in float32 to the
-# last bit in the same loop (test_runge_kutta.py), so its float32 case, and Heun's,
-# would check nothing that these do not.
+# wrapper's too, so Heun's float32 case would check nothing that these do not. The
+# unrolled diffrax Dopri8 behind the wrapper is no case of its own: in this loop it
+# equals DOPRI8 to the last bit, for saves between steps and on step ends, in both
+# precisions
+# (test_runge_kutta.py::test_simulate_default_equals_the_diffrax_solver_bit_for_bit),
+# and DOPRI8's loop is compared with diffeqsolve here; the wrapper's own code (its step,
+# its dense output) is compared through Tsit5's and Heun's cases.
 @pytest.mark.parametrize(
     "solver, method, precision",
     [
         pytest.param(*_OWN_DOPRI8, "float64", id="own-dopri8-float64"),
-        pytest.param(*_UNROLLED_DOPRI8, "float64", id="dopri8-float64"),
         pytest.param(*_TSIT5, "float64", id="tsit5-float64"),
         pytest.param(*_HEUN, "float64", id="heun-float64"),
         pytest.param(*_OWN_DOPRI8, "float32", id="own-dopri8-float32"),
@@ -117,7 +119,9 @@ def test_simulate_steps_land_on_whole_drive_periods():
     """Steps are T / steps_per_period from t0, so a save at a whole drive period is a step
     end (no interpolation), even when t1 is not: it matches the stroboscope's sample,
     which is integrated in drive periods, to rounding."""
-    model = jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.35]))
+    # The members of test_runge_kutta's on-grid case, with as many saves (four, all on
+    # step ends): its compiled program (t1 is traced).
+    model = jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.35, 1.5]))
     period = 3 * np.pi
     sol = jaxpend.simulate(model, ts=period * np.arange(1, 5), t1=4 * period + 1.0)
     section = jaxpend.stroboscope(model, transient=1, samples=4)

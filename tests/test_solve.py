@@ -12,6 +12,9 @@ import jaxpend
 AMPLITUDES = np.array([1.0, 1.2, 1.35, 1.45, 1.5])
 # One span and one batch shape for most tests here, so that they share one compile.
 TS = np.linspace(0.0, 50.0, 201)
+# The number of saves of test_runge_kutta's dense case (three members), which the
+# three-member runs below share: their programs differ from its only in t1.
+DENSE_SAVES = 23
 
 
 def _five(g=np.full(5, 10.0), **parameters):
@@ -87,15 +90,19 @@ def test_observed_convergence_order(solver, order):
 
 
 def test_default_accuracy_at_t200_is_the_documented_one():
-    # (Three members saved at t = 200 only: the program of the constant-step case of the
-    # batch-mates test below.)
+    # (Three members, 23 saves over [0, 200], the last at t = 200, the end of the short
+    # last step: the program of the constant-step case of the batch-mates test below and
+    # of test_runge_kutta's dense case, which differ from this one in t1 only.)
     # The documented error of the defaults (Dopri8, 32 steps per period) at t = 200 on
     # the period-1 window is 7.3e-10 (docs/design.md, benchmarks/solver_choice.py), 500x
     # below scipy odeint's defaults (~4e-7). Measured here: 5.8e-11, 4.0e-10, 3.6e-10;
     # the reference's own error (rtol 1e-13 against 1e-14) is <= 5e-13. 24 steps per
     # period would give 1.1e-8, so 1e-9 also pins the step count.
     amplitudes = np.linspace(1.30, 1.40, 3)
-    sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=jnp.asarray(amplitudes)), ts=[200.0])
+    sol = jaxpend.simulate(
+        jaxpend.DampedDrivenPendulum(A=jnp.asarray(amplitudes)), t1=200.0, n_save=DENSE_SAVES
+    )
+    assert float(sol.ts[-1]) == 200.0
     for i, amplitude in enumerate(amplitudes):
         reference = dop853(
             pendulum_rhs(A=amplitude), (0.5, 0.0), [0.0, 200.0], rtol=1e-13, atol=1e-13
@@ -111,13 +118,15 @@ def test_a_member_does_not_depend_on_its_batch_mates(controller):
         sol = jaxpend.simulate(
             jaxpend.DampedDrivenPendulum(A=jnp.asarray(amplitudes)),
             t1=200.0,
-            ts=[200.0],
+            n_save=DENSE_SAVES,
             stepsize_controller=controller,
         )
         return np.asarray(sol.ys[index, -1])
 
-    # Three members saved at t = 200, as in the default-accuracy test above: with
-    # constant steps, the same compiled program.
+    # Three members, 23 saves up to t = 200, as in the default-accuracy test above: with
+    # constant steps, the same compiled program; with adaptive steps, the program of
+    # test_unrolled_step's adaptive run of the default solver (three members, 23 saves,
+    # the same controller; only t1 differs).
     first = chaotic_member([1.5, 1.1, 1.2], 0)
     second = chaotic_member([1.0, 1.47, 1.5], 2)
     # A shared adaptive step (one diffeqsolve over the batched state) moves this chaotic
@@ -127,14 +136,17 @@ def test_a_member_does_not_depend_on_its_batch_mates(controller):
 
 
 def test_float32_is_an_option_and_is_reported():
-    sol = jaxpend.simulate(
-        jaxpend.DampedDrivenPendulum(A=1.2), t1=20.0, n_save=5, precision="float32"
-    )
+    # The members and saves of test_runge_kutta's float32 dense case (only t1 differs):
+    # its compiled program, not one more.
+    amplitudes = (1.2, 1.35, 1.5)
+    model = jaxpend.DampedDrivenPendulum(A=jnp.asarray(amplitudes))
+    sol = jaxpend.simulate(model, t1=20.0, n_save=DENSE_SAVES, precision="float32")
     assert sol.precision == "float32"
     assert sol.ys.dtype == jnp.float32
-    reference = dop853(pendulum_rhs(A=1.2), (0.5, 0.0), np.asarray(sol.ts, dtype=float))
-    # float32 rounding (6e-8 relative) over ~700 steps.
-    np.testing.assert_allclose(sol.ys, reference, atol=1e-4)
+    for i, amplitude in enumerate(amplitudes):
+        reference = dop853(pendulum_rhs(A=amplitude), (0.5, 0.0), np.asarray(sol.ts, dtype=float))
+        # float32 rounding (6e-8 relative) over ~700 steps.
+        np.testing.assert_allclose(sol.ys[i], reference, atol=1e-4)
 
 
 def test_float64_is_the_default():
