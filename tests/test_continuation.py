@@ -113,6 +113,11 @@ def test_feigenbaum_ratios_definition():
 # Folds and Neimark-Sacker on the other models. The test of the event logic does not
 # depend on the integrator, so a 7-stage Tsit5 at 32 steps (compiles 2x faster than
 # Dopri8; its error, ~1e-8, moves the events but not their defining multipliers).
+# The Duffing orbits that start the branches are searched with the default solver: the
+# search's programs for this model are then test_orbits.py's
+# (test_model_without_angles_duffing, one compiled size of seeds and orbits), compiled
+# once in a session instead of once more for Tsit5; the continuation's first Newton
+# solve moves each start onto Tsit5's map (~1e-8 away).
 TSIT5 = diffrax.Tsit5()
 
 
@@ -121,7 +126,7 @@ def test_folds_of_the_duffing_resonance():
     # the branch of period-1 orbits passes two folds (a multiplier through +1), turning
     # back in omega between them; arclength continuation follows it through both.
     model = jaxpend.Duffing(alpha=1.0, beta=1.0, delta=0.2, gamma=1.0, omega=1.0)
-    (orbit,) = find_orbits(model, 1, seeds=np.array([[1.09, 0.32]]), solver=TSIT5).orbits
+    (orbit,) = find_orbits(model, 1, seeds=np.array([[1.09, 0.32]])).orbits
     branch = continue_orbit(model, orbit, "omega", 2.6, max_points=300, solver=TSIT5)
     assert branch.complete, branch.message
     folds = [e for e in branch.events if e.kind == "fold"]
@@ -139,10 +144,10 @@ def test_turning_back_is_reported():
     # start: an incomplete branch with a message that says so, the part found kept.
     model = jaxpend.Duffing(alpha=1.0, beta=1.0, delta=0.2, gamma=1.0, omega=2.0)
     # Eight seeds on a grid find all three orbits (small, middle, large); eight, like the
-    # one seed above, is one compiled size of the search (`shooting.bucket`), so the two
-    # tests share its programs.
+    # one seed above (and test_orbits.py's four), is one compiled size of the search
+    # (`shooting.bucket`), so the tests share its programs.
     seeds = np.stack(np.meshgrid([-1.0, 0.0, 1.0, 2.0], [0.0, 3.0], indexing="ij"), -1)
-    search = find_orbits(model, 1, seeds=seeds.reshape(8, 2), solver=TSIT5)
+    search = find_orbits(model, 1, seeds=seeds.reshape(8, 2))
     assert len(search.orbits) == 3
     middle = [o for o in search.orbits if not o.stable]
     assert len(middle) == 1
