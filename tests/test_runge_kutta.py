@@ -68,6 +68,9 @@ def test_step_and_dense_output_equal_diffrax_bit_for_bit(dtype):
 def test_simulate_default_equals_the_diffrax_solver_bit_for_bit(precision):
     """Off-grid saves (dense output) and on-grid saves, against the same loop stepping
     the package's diffrax Dopri8."""
+    # Three members, 23 dense saves and 4 on-grid ones: test_solve.py's three-member runs
+    # and test_fixed_steps.py's whole-period run take these shapes, so that their
+    # programs are these (t1 is traced); change them together.
     model = jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.35, 1.5]))
     # simulate rounds the step T / 32 to the precision before it plans the steps, so
     # whole periods are step ends as 32 such steps: in float32, 3 pi k falls between
