@@ -48,6 +48,11 @@ def _cheap_solver():
     return diffrax.Heun()
 
 
+# No transient (a state-only loop of its own before the periods' loop): what grows or
+# not with the periods is the periods' loop, and the program compiles faster without it.
+TRANSIENT = 0
+
+
 def _temp_bytes(function, *args) -> int:
     return jax.jit(function).lower(*args).compile().memory_analysis().temp_size_in_bytes
 
@@ -61,7 +66,7 @@ def test_tangent_lyapunov_memory_does_not_grow_with_the_periods(history):
 
     def temp(periods):
         return _temp_bytes(
-            lambda m, y: _tangent_lyapunov(m, y, 2, 200, periods, 1, 0, history, solver, 32),
+            lambda m, y: _tangent_lyapunov(m, y, 2, TRANSIENT, periods, 1, 0, history, solver, 32),
             model,
             y0,
         )
@@ -83,7 +88,7 @@ def test_two_trajectory_memory_does_not_grow_with_the_periods():
     def temp(periods):
         return _temp_bytes(
             lambda m, y: _two_trajectory(
-                m, y, periods, 20, d0, d0 * 1e-3, d0 * 1e3, False, True, solver, 32
+                m, y, periods, TRANSIENT, d0, d0 * 1e-3, d0 * 1e3, False, True, solver, 32
             ),
             model,
             y0,
@@ -97,9 +102,13 @@ def test_two_trajectory_estimate_is_the_same_with_and_without_history():
     # The history branch keeps the series; the other must compute the same numbers.
     from jaxpend._analysis.two_trajectory import two_trajectory_lyapunov
 
+    # Heun (`_cheap_solver`): the claim is the two branches' bookkeeping, the same for
+    # every tableau; Dopri8's pair is checked against the tangent estimate in
+    # tests/test_lyapunov.py (test_tangent_and_pair_agree_on_regular_and_chaotic_points).
     model = DampedDrivenPendulum(A=jnp.asarray([1.2, 1.5, 1e300]))
-    plain = two_trajectory_lyapunov(model, periods=60, transient=5)
-    kept = two_trajectory_lyapunov(model, periods=60, transient=5, history=True)
+    settings = dict(periods=60, transient=5, solver=_cheap_solver())
+    plain = two_trajectory_lyapunov(model, **settings)
+    kept = two_trajectory_lyapunov(model, **settings, history=True)
     np.testing.assert_array_equal(plain.lambda_max, kept.lambda_max)
     np.testing.assert_array_equal(plain.rescalings, kept.rescalings)
     np.testing.assert_array_equal(plain.status, [0, 0, 1])
@@ -116,14 +125,19 @@ def test_run_time_bound_refuses_years_and_is_below_a_real_run():
     )
     # A lower bound: what this machine takes for a real run is above it (by ~20x for
     # one trajectory here), so a refused run could not have finished in a year anywhere.
+    # The run is docs/tutorial.ipynb's spectrum (tests/test_tutorial.py runs it): one
+    # compiled program for both in a session. Its bound is the command line's for it
+    # (`jaxpend lyapunov`: the transient's periods counted with the tangents').
     from jaxpend._analysis.tangent_lyapunov import tangent_lyapunov
 
     model = DampedDrivenPendulum(A=1.5)
-    tangent_lyapunov(model, periods=400, transient=0).exponents.block_until_ready()  # compile
+    run = dict(periods=400, transient=100)
+    tangent_lyapunov(model, **run).exponents.block_until_ready()  # compile
     start = time.perf_counter()
-    tangent_lyapunov(model, periods=400, transient=0).exponents.block_until_ready()
+    tangent_lyapunov(model, **run).exponents.block_until_ready()
     taken = time.perf_counter() - start
-    assert minimum_seconds(members=1, periods=400, steps_per_period=32, companions=2) < taken
+    periods = run["transient"] + run["periods"]
+    assert minimum_seconds(members=1, periods=periods, steps_per_period=32, companions=2) < taken
 
 
 def test_failed_member_of_a_scalar_grid_is_named(tmp_path, cli):
