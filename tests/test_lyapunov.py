@@ -1,6 +1,7 @@
 """Lyapunov exponents: linear systems exactly, the trace identity, scipy DOP853 on the
 variational equations, and the tangent-space vs renormalised two-trajectory cross-check."""
 
+import functools
 import json
 from typing import ClassVar
 
@@ -23,7 +24,8 @@ class DrivenLinear(eqx.Module):
     """y' = M y + (0, A sin(omega t)): a linear system with a drive, any 2x2 matrix M.
 
     The drive does not enter the variational equation, so the exponents are the real
-    parts of M's eigenvalues, whatever the state does.
+    parts of M's eigenvalues, whatever the state does. M's entries are parameters like
+    A (traced, not compiled in), so every M is one compiled program.
     """
 
     # The layout the engine reads (as a `DrivenModel` declares it): no angles, so
@@ -31,17 +33,19 @@ class DrivenLinear(eqx.Module):
     state_names: ClassVar[tuple[str, ...]] = ("x", "v")
     initial_state: ClassVar[tuple[float, ...]] = (0.5, 0.0)
 
-    matrix: tuple = eqx.field(static=True)  # ((m00, m01), (m10, m11)): not a batch axis
+    m00: float
+    m01: float
+    m10: float
+    m11: float
     A: float = 0.3
     omega: float = 1.0
 
     def __call__(self, t, y, args=None):
-        m = np.asarray(self.matrix)
         drive = self.A * jnp.sin(self.omega * t)
         return jnp.stack(
             [
-                float(m[0, 0]) * y[0] + float(m[0, 1]) * y[1],
-                float(m[1, 0]) * y[0] + float(m[1, 1]) * y[1] + drive,
+                self.m00 * y[0] + self.m01 * y[1],
+                self.m10 * y[0] + self.m11 * y[1] + drive,
             ]
         )
 
@@ -55,14 +59,24 @@ class DrivenLinear(eqx.Module):
 SHORT = {"periods": 60, "transient": 0}
 
 
-def _matrix(m):
-    return tuple(tuple(float(x) for x in row) for row in m)
+@functools.cache
+def _initial_frame():
+    """jaxpend's initial tangent frame for a 2-D state (k = 2), as numpy: one compiled
+    program, as inside the estimators, rather than a dozen eager operations."""
+    frame = jax.jit(initial_tangents, static_argnums=(0, 1, 2, 3))(2, 2, (), jnp.float64)
+    return np.asarray(frame)
+
+
+def _linear(m):
+    """`DrivenLinear` with the 2x2 matrix `m`."""
+    (m00, m01), (m10, m11) = (tuple(float(x) for x in row) for row in m)
+    return DrivenLinear(m00, m01, m10, m11)
 
 
 def test_damped_linear_oscillator_both_exponents_are_minus_half_beta():
     k, beta = 1.0, 0.2  # underdamped: beta^2 / 4 < k
     matrix = np.array([[0.0, 1.0], [-k, -beta]])
-    result = tangent_lyapunov(DrivenLinear(_matrix(matrix)), **SHORT)
+    result = tangent_lyapunov(_linear(matrix), **SHORT)
     t = SHORT["periods"] * 2 * np.pi
     # The propagator is V diag(exp(mu t)) V^-1 with |exp(mu t)| = exp(-beta t / 2), so its
     # singular values lie in exp(-beta t / 2) [1 / cond V, cond V]: after time t each
@@ -75,12 +89,12 @@ def test_damped_linear_oscillator_both_exponents_are_minus_half_beta():
 
 def test_diagonal_linear_system_exponents_are_its_eigenvalues_sorted():
     a = (-0.4, 0.05)  # deliberately not in descending order
-    result = tangent_lyapunov(DrivenLinear(_matrix(np.diag(a))), **SHORT)
+    result = tangent_lyapunov(_linear(np.diag(a)), **SHORT)
     t = SHORT["periods"] * 2 * np.pi
     # Gram-Schmidt's first vector w(t) = (c1 e^{a1 t}, c2 e^{a2 t}) has norm within a
     # factor 1/|c2| of |c2| e^{a2 t}, c2 its initial component along the growing axis:
     # lambda_1 is within 2 |log |c2|| / t of 0.05 (and lambda_2 = trace - lambda_1).
-    c2 = float(initial_tangents(2, 2, (), jnp.float64)[0, 1])
+    c2 = float(_initial_frame()[0, 1])
     bound = 2 * abs(np.log(abs(c2))) / t
     np.testing.assert_allclose(result.exponents, [0.05, -0.4], atol=bound)
     np.testing.assert_allclose(float(result.exponents.sum()), sum(a), atol=1e-12)
@@ -177,12 +191,13 @@ def test_usable_inside_jit(pendulum_batch):
 def test_gram_schmidt_is_orthonormal_and_reconstructs():
     w = np.random.default_rng(0).normal(size=(2, 2, 5))
     w[1] = w[0] + 1e-6 * w[1]  # nearly parallel: the re-orthogonalised case
-    q, r = (np.asarray(x) for x in gram_schmidt(jnp.asarray(w)))
+    # Compiled, as the estimators run it (one program, not one per eager operation).
+    q, r = (np.asarray(x) for x in jax.jit(gram_schmidt)(jnp.asarray(w)))
     gram = np.einsum("inb,jnb->ijb", q, q)
     np.testing.assert_allclose(gram, np.broadcast_to(np.eye(2)[..., None], gram.shape), atol=1e-14)
     # |det W| = r1 r2, the volume the exponents sum over (cancellation in det: 1e-10).
     det = w[0, 0] * w[1, 1] - w[0, 1] * w[1, 0]
-    np.testing.assert_allclose(r[0] * r[1], jnp.abs(det), rtol=1e-8)
+    np.testing.assert_allclose(r[0] * r[1], np.abs(det), rtol=1e-8)
 
 
 def _variational_dop853(A, omega, *, transient, periods, beta=0.5):
@@ -202,7 +217,7 @@ def _variational_dop853(A, omega, *, transient, periods, beta=0.5):
         y = solve_ivp(state, (0, transient * T), y, method="DOP853", rtol=1e-12, atol=1e-12).y[
             :, -1
         ]
-    frame = np.asarray(initial_tangents(2, 2, (), jnp.float64))
+    frame = _initial_frame()
     s = np.concatenate([y, frame[0], frame[1]])
     logs = np.zeros(2)
     for k in range(transient, transient + periods):
@@ -331,30 +346,37 @@ def test_cli_json_single_point(cli):
     assert summary["spectrum"] == np.asarray(reference.exponents).reshape(-1).tolist()
 
 
+# The grid and settings of the two command-line Lyapunov maps below: one compiled sweep
+# program serves both commands and their library references. omega = 2/3: A = 1.35 has
+# period 1 and A = 1.45 period 2 (the paper's figures 7, 8). The map's default is 8 steps
+# per period, at which lambda_1 + lambda_2 = -beta holds only to the tangent flow's
+# integration error; at 32 (the `lyapunov` command's default) it holds to 1e-9.
+MAP_OMEGA, MAP_A = [2 / 3, 0.7], [1.35, 1.45, 1.5]
+MAP_GRID = ["--omega", f"{2 / 3!r},0.7", "--A", "1.35,1.45,1.5"]
+MAP_SETTINGS = dict(periods=300, transient=0, steps_per_period=32)
+
+
 def test_cli_over_a_grid_is_the_lyapunov_map_question(tmp_path, cli):
     # One way in: `lyapunov` over a grid runs the sweep engine's Lyapunov map, with this
     # command's settings, and writes lyapunov-map's npz layout. (Over a grid the other
     # estimators are refused: tests/test_cli_errors.py.)
     out = tmp_path / "l.npz"
-    argv = ["lyapunov", "--A", "1.35,1.5", "--periods", "60", "--transient", "0", "--quiet"]
+    settings = {k: v for k, v in MAP_SETTINGS.items() if k != "steps_per_period"}
+    argv = ["lyapunov", *MAP_GRID, "--quiet"]
+    argv += [f"--{name}={value}" for name, value in settings.items()]
     assert cli([*argv, "--out", out]).status == 0
-    reference = jaxpend.lyapunov_map(
-        A=np.array([1.35, 1.5]), periods=60, transient=0, steps_per_period=32
-    )
+    reference = jaxpend.lyapunov_map(omega=np.array(MAP_OMEGA), A=np.array(MAP_A), **MAP_SETTINGS)
     with np.load(out) as data:
         assert sorted(data.files) == sorted(reference.arrays())
-        np.testing.assert_array_equal(data["A"], [1.35, 1.5])
+        np.testing.assert_array_equal(data["omega"], MAP_OMEGA)
+        np.testing.assert_array_equal(data["A"], MAP_A)
         np.testing.assert_array_equal(data["spectrum"], reference.data["spectrum"])
 
 
 def test_cli_map_npz_and_plot(tmp_path, cli):
     out, png = tmp_path / "m.npz", tmp_path / "m.png"
-    # omega = 2/3: A = 1.35 has period 1 and A = 1.45 period 2 (the paper's figures 7, 8).
-    omega, A = [2 / 3, 0.7], [1.35, 1.45, 1.5]
-    # The map's default is 8 steps per period, at which lambda_1 + lambda_2 = -beta holds
-    # only to the tangent flow's integration error; at 32 it holds to 1e-9, checked below.
-    settings = dict(periods=300, transient=0, steps_per_period=32)
-    argv = ["lyapunov-map", "--omega", f"{2 / 3!r},0.7", "--A", "1.35,1.45,1.5", "--quiet"]
+    omega, A, settings = MAP_OMEGA, MAP_A, MAP_SETTINGS
+    argv = ["lyapunov-map", *MAP_GRID, "--quiet"]
     argv += [f"--{name.replace('_', '-')}={value}" for name, value in settings.items()]
     with drawn_figures() as figures:
         assert cli([*argv, "--out", out, "--plot", png]).status == 0
