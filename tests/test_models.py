@@ -7,6 +7,7 @@ stability) is in test_model_properties.py.
 
 from typing import ClassVar
 
+import diffrax
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
@@ -22,8 +23,16 @@ from jaxpend.models._base import parameter_names
 def test_oscillator_matches_cosine():
     # x(t) = x0 cos(sqrt(k/m) t); Dopri8 with 32 steps per period has a per-period error
     # ~1e-11 relative, so 5 periods of an amplitude-5 oscillation stay within 1e-8.
+    # diffrax's Dopri8 (the default's tableau) as `jaxpend paper` calls it for the paper's
+    # figs. 2, 3 (`_paper/results.py`): one compiled program for this test and
+    # tests/test_paper.py's run. The default Dopri8 is checked on every model below.
     sol = jaxpend.simulate(
-        jaxpend.SpringOscillator(k=9.0, m=1.0), (5.0, 0.0), 0.0, 10.0, n_save=1000
+        jaxpend.SpringOscillator(k=9.0, m=1.0),
+        (5.0, 0.0),
+        0.0,
+        10.0,
+        n_save=1000,
+        solver=diffrax.Dopri8(),
     )
     ts = np.asarray(sol.ts)
     np.testing.assert_allclose(sol.ys[:, 0], 5.0 * np.cos(3.0 * ts), atol=1e-8)
@@ -87,7 +96,11 @@ def test_parameters_broadcast_into_a_batch():
     )
     # Saved at whole drive periods (step ends): a shapes test needs no dense output, and
     # its program is then about half the size (the dense path is the DOP853 test's).
-    sol = jaxpend.simulate(model, (0.5, 0.0), 0.0, 20.0, ts=3 * np.pi * np.arange(3))
+    # Heun's two stages for the same reason: the shapes are the loop's, whatever the
+    # tableau (the default Dopri8 on a batch: test_model_agrees_with_dop853).
+    sol = jaxpend.simulate(
+        model, (0.5, 0.0), 0.0, 20.0, ts=3 * np.pi * np.arange(3), solver=diffrax.Heun()
+    )
     assert sol.ys.shape == (7, 2, 3, 2)
     assert sol.status.shape == (7, 2)
 
@@ -249,9 +262,13 @@ def test_fields_outside_positive_take_zero_and_negative_values(cls):
     assert "omega" in cls.positive
 
 
-@pytest.mark.parametrize("name", list(MODEL_CASES))
-def test_a_batch_of_three_equals_three_single_runs(name):
+def test_a_batch_of_three_equals_three_single_runs():
     # The batch of the DOP853 test above (same shapes, so its compiled program is reused).
+    # One model makes the claim: members are kept apart by the integration loop, the
+    # same for every model (each model's own arithmetic on a batched parameter is checked
+    # member by member against DOP853 above); the pendulum's chaotic members amplify any
+    # cross-talk most. Each model's single run would be a program of its own.
+    name = "pendulum"
     cls, _, parameter, values, periods, _, _ = MODEL_CASES[name]
     batch = cls(**{parameter: jnp.asarray(values)})
     ts, _, t1 = _save_times(batch, periods)
