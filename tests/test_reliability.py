@@ -125,13 +125,14 @@ def test_run_time_bound_refuses_years_and_is_below_a_real_run():
     )
     # A lower bound: what this machine takes for a real run is above it (by ~20x for
     # one trajectory here), so a refused run could not have finished in a year anywhere.
-    # The run is docs/tutorial.ipynb's spectrum (tests/test_tutorial.py runs it): one
-    # compiled program for both in a session. Its bound is the command line's for it
+    # The run is the spectrum of `jaxpend paper` and docs/tutorial.ipynb (the defaults,
+    # with the running estimate; tests/test_paper.py and test_tutorial.py run it): one
+    # compiled program for all three in a session. Its bound is the command line's for it
     # (`jaxpend lyapunov`: the transient's periods counted with the tangents').
     from jaxpend._analysis.tangent_lyapunov import tangent_lyapunov
 
     model = DampedDrivenPendulum(A=1.5)
-    run = dict(periods=400, transient=100)
+    run = dict(periods=2000, transient=200, history=True)
     tangent_lyapunov(model, **run).exponents.block_until_ready()  # compile
     start = time.perf_counter()
     tangent_lyapunov(model, **run).exponents.block_until_ready()

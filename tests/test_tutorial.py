@@ -8,6 +8,10 @@ machine layout, so the same bits), with scipy's DOP853 (the portraits' transient
 the paper (periods 1, 2, 4, chaos), and with the located doublings of the cascade
 (docs/orbits.md) for the ones the tutorial reads off a sampled diagram. The notebook must
 also be committed without outputs.
+
+The portraits, the section and the spectrum are `jaxpend paper`'s calls (same model batch,
+shapes and settings), so tests/test_paper.py's run and this notebook share their compiled
+programs (the session's compilation cache, conftest.py).
 """
 
 import json
@@ -34,12 +38,13 @@ with open("tutorial_values.json", "w") as _file:
     json.dump({
         "T": T,
         "amplitudes": amplitudes.tolist(),
-        "portrait_ys": np.asarray(sim.ys).tolist(),
+        "portrait_first": np.asarray(sim.ys[:, 0]).tolist(),
         "periods": np.asarray(periods).tolist(),
         "diagram_A": np.asarray(A).tolist(),
         "diagram_period": np.asarray(orbits.period).tolist(),
         "diagram_lambda": np.asarray(orbits.lambda_max).tolist(),
         "spectrum": [float(l1), float(l2)],
+        "running": running[-1].tolist(),
         "basins_labels": np.asarray(b.labels).tolist(),
         "basins_winding": np.asarray(b.attractor_winding).tolist(),
         "basins_period": np.asarray(b.attractor_period).tolist(),
@@ -102,20 +107,22 @@ def test_portraits_and_periods_are_the_papers(tutorial):
     _, values = tutorial
     assert values["T"] == T
     # Cell 5 is `detect_period` of `stroboscope`: the same call here gives the same bits,
-    # and they are the paper's periods 1, 2, 4 and chaos (figures 7-10).
+    # and they are the paper's periods: 1 at A = 1 (figures 5, 6), then 1, 2, 4 and chaos
+    # (figures 7-10).
     batch = jaxpend.DampedDrivenPendulum(A=np.array(values["amplitudes"]))
-    section = jaxpend.stroboscope(batch, (0.5, 0.0), transient=300, samples=64)
-    periods = jaxpend.detect_period(section.theta, section.v, max_period=32)
-    assert values["periods"] == np.asarray(periods).tolist() == [1, 2, 4, 0]
+    section = jaxpend.stroboscope(batch, (0.5, 0.0), transient=100, samples=5000)
+    periods = jaxpend.detect_period(section.theta, section.v)
+    assert values["amplitudes"] == [1.0, 1.35, 1.45, 1.47, 1.5]
+    assert values["periods"] == np.asarray(periods).tolist() == [1, 1, 2, 4, 0]
     # Cell 3's portraits start after a transient of 100 drive periods: the first saved
     # state is the flow's at t = 100 T from (0.5, 0), here by DOP853 (rtol 1e-12) for the
-    # period-1 member. Dopri8 at 32 steps per period drifts ~1e-9 from the exact flow over
-    # 100 periods on this attracting orbit (test_periods.py measures 1.2e-9 at P4 after
-    # 200); 1e-7 is far below the 0.1 rad that separate points of the cycle, and a
-    # portrait that kept the transient (or restarted at t0) is off by radians.
-    ys = np.array(values["portrait_ys"])
+    # first member (A = 1, period 1). Dopri8 at 32 steps per period drifts ~1e-9 from the
+    # exact flow over 100 periods on this attracting orbit (test_periods.py measures
+    # 1.2e-9 at P4 after 200); 1e-7 is far below the 0.1 rad that separate points of the
+    # cycle, and a portrait that kept the transient (or restarted at t0) is off by radians.
+    first = np.array(values["portrait_first"])  # each member's first saved state
     reference = dop853(pendulum_rhs(A=values["amplitudes"][0]), (0.5, 0.0), [100 * T])[-1]
-    np.testing.assert_allclose(ys[0, 0], reference, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(first[0], reference, rtol=0, atol=1e-7)
 
 
 def test_orbit_diagram_shows_the_cascade_and_chaos(tutorial):
@@ -132,11 +139,11 @@ def test_orbit_diagram_shows_the_cascade_and_chaos(tutorial):
 
 def test_spectrum_is_the_librarys(tutorial):
     _, values = tutorial
-    spectrum = jaxpend.tangent_lyapunov(
-        jaxpend.DampedDrivenPendulum(A=1.5), periods=400, transient=100
-    )
-    # The same call: the same bits; and the trace identity the notebook asserts.
+    spectrum = jaxpend.tangent_lyapunov(jaxpend.DampedDrivenPendulum(A=1.5), history=True)
+    # The same call: the same bits, for the result and the running estimate the notebook
+    # plots; and the trace identity the notebook asserts.
     assert values["spectrum"] == np.asarray(spectrum.exponents).tolist()
+    assert values["running"] == np.asarray(spectrum.history)[-1].tolist()
     assert abs(sum(values["spectrum"]) + 0.5) < 1e-8
 
 
