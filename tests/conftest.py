@@ -57,48 +57,91 @@ settings.register_profile("jaxpend", deadline=None)
 settings.load_profile("jaxpend")
 
 
+# How `-n 2` (make test) shares the modules between its two workers. Each work unit runs
+# whole on one worker (`--dist loadgroup`, pyproject.toml), so that its module-scoped
+# fixtures run once and its tests share their compiled programs in memory. A unit is a
+# module, or a group of modules that run the same programs (`_SHARED`): one after the
+# other on one worker, the later ones find the programs in the session's cache, where
+# the two halves of a group on two workers would both compile them at the same time.
+# The units are handed out longest first (`--no-loadscope-reorder`), so that the
+# workers finish on short modules at about the same time instead of one waiting for
+# the other's last long unit.
+_SHARED = {
+    # The paper's programs (`jaxpend paper`, test_paper's fixture): the notebook makes
+    # the same calls, and these modules' simulate, section and spectrum checks take them.
+    "paper": (
+        "test_tutorial.py",
+        "test_paper.py",
+        "test_models.py",
+        "test_lyapunov.py",
+        "test_reliability.py",
+    ),
+    # simulate's programs: the other three take test_runge_kutta's shapes.
+    "simulate": (
+        "test_solve.py",
+        "test_fixed_steps.py",
+        "test_runge_kutta.py",
+        "test_unrolled_step.py",
+    ),
+    # The Duffing orbit search that starts the fold branches.
+    "orbits": ("test_continuation.py", "test_orbits.py"),
+    # The explorer's point, map and basins windows, asked through the API and the page.
+    "explore": ("test_explore_api.py", "test_explore_browser.py", "test_explore_attractors.py"),
+}
+_GROUP_OF = {module: group for group, modules in _SHARED.items() for module in modules}
+
 # The seconds of each module in a cold `-n 2` session on the 2-core machine (its tests'
-# wall time, subprocesses included: `benchmarks/suite_compiles.py`), rounded. Under
-# `-n 2 --dist loadscope` a module runs whole on one worker; handed out longest first
-# (`--no-loadscope-reorder`, pyproject.toml), the workers finish on short modules at
-# about the same time instead of one waiting for the other's last long module. A module
-# not listed counts as a short one (it goes last, in collection order); the list is a
-# schedule, not a check: a stale entry only costs balance.
+# wall time, subprocesses included: `benchmarks/suite_compiles.py`), rounded; a group
+# costs the sum of its modules. A module not listed counts as a short one (it goes
+# last, in collection order); the list is a schedule, not a check: a stale entry only
+# costs balance.
 _MODULE_SECONDS = {
-    "test_continuation.py": 55,
-    "test_same_bytes.py": 40,
-    "test_segments.py": 39,
-    "test_engine.py": 35,
-    "test_tutorial.py": 35,
-    "test_paper.py": 33,
-    "test_models.py": 33,
-    "test_solve.py": 31,
-    "test_fixed_steps.py": 29,
-    "test_lyapunov.py": 28,
-    "test_startup.py": 28,
-    "test_orbits.py": 26,
-    "test_kernel_schedule.py": 25,
-    "test_runge_kutta.py": 24,
-    "test_reliability.py": 20,
-    "test_distributed.py": 20,
+    "test_continuation.py": 50,
+    "test_segments.py": 32,
+    "test_same_bytes.py": 30,
+    "test_engine.py": 28,
+    "test_paper.py": 25,
+    "test_kernel_schedule.py": 24,
+    "test_solve.py": 24,
+    "test_explore_browser.py": 23,
+    "test_lyapunov.py": 22,
+    "test_fixed_steps.py": 21,
+    "test_models.py": 20,
+    "test_tutorial.py": 20,
     "test_explore_api.py": 19,
-    "test_attractors.py": 18,
-    "test_unrolled_step.py": 17,
-    "test_sweep.py": 15,
-    "test_explore_browser.py": 14,
-    "test_explore_attractors.py": 12,
-    "test_cli_fuzz.py": 10,
-    "test_cli_errors.py": 9,
-    "test_model_properties.py": 8,
-    "test_labelled.py": 8,
+    "test_orbits.py": 15,
+    "test_attractors.py": 15,
+    "test_distributed.py": 15,
+    "test_startup.py": 14,
+    "test_sweep.py": 14,
+    "test_runge_kutta.py": 13,
+    "test_cli_fuzz.py": 13,
+    "test_cli_errors.py": 11,
+    "test_model_properties.py": 10,
+    "test_unrolled_step.py": 9,
+    "test_labelled.py": 9,
+    "test_robustness.py": 9,
+    "test_reliability.py": 8,
 }
 
 
 def pytest_collection_modifyitems(config, items):
-    def cost(item):
-        return -_MODULE_SECONDS.get(os.path.basename(str(item.path)), 0)
+    def unit(module):
+        return _GROUP_OF.get(module, module)
 
-    items.sort(key=cost)  # stable: each module's own order, and the rest's, are kept
+    seconds = {}
+    for module, cost in _MODULE_SECONDS.items():
+        seconds[unit(module)] = seconds.get(unit(module), 0) + cost
+    for item in items:
+        module = os.path.basename(str(item.path))
+        item.add_marker(pytest.mark.xdist_group(unit(module)))
+
+    def cost(item):
+        return -seconds.get(unit(os.path.basename(str(item.path))), 0)
+
+    # Stable: each unit's own order, and the rest's, are kept (a group's modules in
+    # collection order, alphabetical).
+    items.sort(key=cost)
 
 
 def pytest_unconfigure(config):
