@@ -11,6 +11,7 @@ as real processes, to see the actual stderr of `python -m jaxpend` (warnings inc
 
 import argparse
 import ast
+import functools
 import pathlib
 import re
 
@@ -26,13 +27,21 @@ from jaxpend.cli import build_parser
 # them (jit(_apply), jit(_stroboscope), jit(_solve_batched), ...) is real work. Eager
 # single-primitive programs (jit(stage), from building a model's parameter arrays) are
 # not, so they are allowed.
+# Read when a test first needs them (parsing the package takes a second, which every
+# test process would otherwise pay when it collects this file).
 _PACKAGE = pathlib.Path(jaxpend.__file__).parent
-_JAXPEND_FUNCTIONS = {
-    node.name
-    for path in _PACKAGE.rglob("*.py")
-    for node in ast.walk(ast.parse(path.read_text()))
-    if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
-}
+
+
+@functools.cache
+def _jaxpend_functions() -> frozenset:
+    return frozenset(
+        node.name
+        for path in _PACKAGE.rglob("*.py")
+        for node in ast.walk(ast.parse(path.read_text()))
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+    )
+
+
 _COMPILED: list[str] = []
 
 
@@ -46,7 +55,7 @@ jax.monitoring.register_event_duration_secs_listener(_on_duration)
 
 def _expensive(names):
     inner = (re.fullmatch(r"(?:jit|pjit)\((.*)\)", name) for name in names)
-    return [name for name, m in zip(names, inner) if m and m.group(1) in _JAXPEND_FUNCTIONS]
+    return [name for name, m in zip(names, inner) if m and m.group(1) in _jaxpend_functions()]
 
 
 # Valid arguments for each subcommand (tiny, so that a missed check would be visible
