@@ -125,23 +125,20 @@ _MODULE_SECONDS = {
 }
 
 
-def pytest_collection_modifyitems(config, items):
-    def unit(module):
-        return _GROUP_OF.get(module, module)
+def _unit(module: str) -> str:
+    return _GROUP_OF.get(module, module)
 
+
+def pytest_collection_modifyitems(config, items):
     seconds = {}
     for module, cost in _MODULE_SECONDS.items():
-        seconds[unit(module)] = seconds.get(unit(module), 0) + cost
-    for item in items:
-        module = os.path.basename(str(item.path))
-        item.add_marker(pytest.mark.xdist_group(unit(module)))
-
-    def cost(item):
-        return -seconds.get(unit(os.path.basename(str(item.path))), 0)
-
+        seconds[_unit(module)] = seconds.get(_unit(module), 0) + cost
+    units = {item: _unit(os.path.basename(str(item.path))) for item in items}
+    for item, unit in units.items():
+        item.add_marker(pytest.mark.xdist_group(unit))
     # Stable: each unit's own order, and the rest's, are kept (a group's modules in
     # collection order, alphabetical).
-    items.sort(key=cost)
+    items.sort(key=lambda item: -seconds.get(units[item], 0))
 
 
 def pytest_unconfigure(config):

@@ -22,6 +22,11 @@ PAPER = {"g": 10.0, "L": 10.0, "beta": 0.5, "A": 1.0, "omega": 2.0 / 3.0}
 SHORT_SWEEP = {"transient": 20, "samples": 16}
 SHORT_SWEEP_FLAGS = [word for k, v in SHORT_SWEEP.items() for word in (f"--{k}", str(v))]
 
+# The same for `simulate`: three members saved DENSE_SAVES times (between steps) is one
+# compiled program per solver, precision and step-size control, whatever t1 (traced)
+# and the members' values (test_runge_kutta, test_solve, test_unrolled_step).
+DENSE_SAVES = 23
+
 
 def pendulum_rhs(g=10.0, L=10.0, beta=0.5, A=1.0, omega=2.0 / 3.0):
     def rhs(t, y):

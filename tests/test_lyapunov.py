@@ -352,8 +352,16 @@ def test_cli_json_single_point(cli):
 # per period, at which lambda_1 + lambda_2 = -beta holds only to the tangent flow's
 # integration error; at 32 (the `lyapunov` command's default) it holds to 1e-9.
 MAP_OMEGA, MAP_A = [2 / 3, 0.7], [1.35, 1.45, 1.5]
-MAP_GRID = ["--omega", f"{2 / 3!r},0.7", "--A", "1.35,1.45,1.5"]
+MAP_GRID = [
+    word
+    for n, v in (("omega", MAP_OMEGA), ("A", MAP_A))
+    for word in (f"--{n}", ",".join(map(repr, v)))
+]
 MAP_SETTINGS = dict(periods=300, transient=0, steps_per_period=32)
+
+
+def _flags(settings: dict) -> list:
+    return [f"--{name.replace('_', '-')}={value}" for name, value in settings.items()]
 
 
 def test_cli_over_a_grid_is_the_lyapunov_map_question(tmp_path, cli):
@@ -362,8 +370,7 @@ def test_cli_over_a_grid_is_the_lyapunov_map_question(tmp_path, cli):
     # estimators are refused: tests/test_cli_errors.py.)
     out = tmp_path / "l.npz"
     settings = {k: v for k, v in MAP_SETTINGS.items() if k != "steps_per_period"}
-    argv = ["lyapunov", *MAP_GRID, "--quiet"]
-    argv += [f"--{name}={value}" for name, value in settings.items()]
+    argv = ["lyapunov", *MAP_GRID, "--quiet", *_flags(settings)]
     assert cli([*argv, "--out", out]).status == 0
     reference = jaxpend.lyapunov_map(omega=np.array(MAP_OMEGA), A=np.array(MAP_A), **MAP_SETTINGS)
     with np.load(out) as data:
@@ -376,8 +383,7 @@ def test_cli_over_a_grid_is_the_lyapunov_map_question(tmp_path, cli):
 def test_cli_map_npz_and_plot(tmp_path, cli):
     out, png = tmp_path / "m.npz", tmp_path / "m.png"
     omega, A, settings = MAP_OMEGA, MAP_A, MAP_SETTINGS
-    argv = ["lyapunov-map", *MAP_GRID, "--quiet"]
-    argv += [f"--{name.replace('_', '-')}={value}" for name, value in settings.items()]
+    argv = ["lyapunov-map", *MAP_GRID, "--quiet", *_flags(settings)]
     with drawn_figures() as figures:
         assert cli([*argv, "--out", out, "--plot", png]).status == 0
     data = np.load(out)

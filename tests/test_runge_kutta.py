@@ -12,6 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import DENSE_SAVES
 
 import jaxpend
 from jaxpend._integration.diffrax_solvers import UnrolledDopri8, explicit_tableau
@@ -68,17 +69,16 @@ def test_step_and_dense_output_equal_diffrax_bit_for_bit(dtype):
 def test_simulate_default_equals_the_diffrax_solver_bit_for_bit(precision):
     """Off-grid saves (dense output) and on-grid saves, against the same loop stepping
     the package's diffrax Dopri8."""
-    # Three members, 23 dense saves and 4 on-grid ones: test_solve.py's three-member runs
-    # and test_fixed_steps.py's whole-period run take these shapes, so that their
-    # programs are these (t1 is traced); change them together.
+    # helpers.DENSE_SAVES dense saves of three members, and 4 on-grid ones, which
+    # test_fixed_steps.py's whole-period run shares.
     model = jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.35, 1.5]))
     # simulate rounds the step T / 32 to the precision before it plans the steps, so
     # whole periods are step ends as 32 such steps: in float32, 3 pi k falls between
     # step ends, and the "on-grid" case would take the dense output too.
     dt = float(np.asarray(float(model.drive_period) / 32, precision))
-    dense = dict(t1=30.0, n_save=23)
+    dense = dict(t1=30.0, n_save=DENSE_SAVES)
     on_grid = dict(ts=32 * dt * np.arange(4), t1=10.0 * np.pi)
-    assert not constant_step_plan(0.0, dense["t1"], dt, np.linspace(0.0, 30.0, 23))[2]
+    assert not constant_step_plan(0.0, dense["t1"], dt, np.linspace(0.0, 30.0, DENSE_SAVES))[2]
     assert constant_step_plan(0.0, on_grid["t1"], dt, on_grid["ts"])[2]
     for kwargs in (dense, on_grid):
         ours = jaxpend.simulate(model, precision=precision, **kwargs)

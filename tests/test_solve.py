@@ -5,16 +5,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import dop853, pendulum_rhs
+from helpers import DENSE_SAVES, dop853, pendulum_rhs
 
 import jaxpend
 
 AMPLITUDES = np.array([1.0, 1.2, 1.35, 1.45, 1.5])
 # One span and one batch shape for most tests here, so that they share one compile.
 TS = np.linspace(0.0, 50.0, 201)
-# The number of saves of test_runge_kutta's dense case (three members), which the
-# three-member runs below share: their programs differ from its only in t1.
-DENSE_SAVES = 23
 
 
 def _five(g=np.full(5, 10.0), **parameters):

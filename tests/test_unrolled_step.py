@@ -11,6 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import DENSE_SAVES
 
 import jaxpend
 from jaxpend._integration import stepping as _stepping
@@ -65,11 +66,11 @@ def test_unrolled_dopri8_in_diffeqsolve_matches_dopri8():
     """Same error estimate (hence the same adaptive steps) and dense output (saves
     between steps) as diffrax's Dopri8; one adaptive run checks both. The default
     solver under an adaptive controller is this one."""
-    # Three members and 23 saves: the default solver's run is the program of
-    # test_solve's adaptive batch-mates test (which differs in t1 only).
+    # Three members, helpers.DENSE_SAVES saves: the default solver's run is the program
+    # of test_solve's adaptive batch-mates test (which differs in t1 only).
     model = jaxpend.DampedDrivenPendulum(A=jnp.asarray([1.2, 1.25, 1.35]))
     controller = diffrax.PIDController(rtol=1e-8, atol=1e-8)
-    kwargs = dict(t1=30.0, n_save=23, stepsize_controller=controller)
+    kwargs = dict(t1=30.0, n_save=DENSE_SAVES, stepsize_controller=controller)
     fast = jaxpend.simulate(model, **kwargs)
     slow = jaxpend.simulate(model, solver=diffrax.Dopri8(), **kwargs)
     np.testing.assert_array_equal(fast.stats["num_steps"], slow.stats["num_steps"])
