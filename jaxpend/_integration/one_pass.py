@@ -192,10 +192,10 @@ class PassPlan(ReadsPassSettings):
         bounds may be traced: one compiled segment serves them all."""
         schedule = self.block_schedule(carry)
         if not self.k:
-            # One loop: the window's body, recording from the pass's first sample on.
+            # One loop, recording from the pass's first sample on.
             first_sample = self.transient + self.periods - self.samples
             return advance_in_blocks(
-                self._advance_window, schedule, model, carry, start, stop, first_sample
+                self._advance_recording, schedule, model, carry, start, stop, first_sample
             )
         if loop == 0:
             return advance_in_blocks(self._advance_transient, schedule, model, carry, start, stop)
@@ -205,7 +205,7 @@ class PassPlan(ReadsPassSettings):
         # otherwise than 4096), so a block of its own would change the exponents' last
         # bits. The 8 or 32 steps of a period are what the blocks keep in cache.
         first_sample = self.periods - self.samples
-        return self._advance_window(model, carry, start, stop, first_sample, schedule)
+        return self._advance_recording(model, carry, start, stop, first_sample, schedule)
 
     def _advance_transient(self, model, carry: PassCarry, start, stop) -> PassCarry:
         state_term, _ = _period_terms(model, carry.y, 0)
@@ -221,7 +221,7 @@ class PassPlan(ReadsPassSettings):
             y=y, tangents=carry.tangents, log_stretch=carry.log_stretch, buffers=carry.buffers
         )
 
-    def _advance_window(
+    def _advance_recording(
         self, model, carry: PassCarry, start, stop, first_sample, schedule=FLAT
     ) -> PassCarry:
         # Periods are counted from the loop's own start (the window's, with tangents; the

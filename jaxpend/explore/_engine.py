@@ -195,8 +195,8 @@ def point_orbit(
 def attractor_basins(model_name: str, axes: dict, fixed: dict, *, max_periods: int):
     """The attractors reached from the grid `axes` {initial-state name: values} (two, in
     order) of initial states (one library call): a `jaxpend.Attractors`, labels of shape
-    (len(values_x), len(values_y)). `fixed`: every other field and initial-state value
-    of the model."""
+    (len(first values), len(second values)). `fixed`: every other field and
+    initial-state value of the model."""
     fields, states = _fields_and_states(model_name, fixed)
     return jaxpend.find_attractors(
         MODELS[model_name](**fields),
