@@ -111,7 +111,7 @@ _MODULE_SECONDS = {
     "test_explore_api.py": 19,
     "test_orbits.py": 15,
     "test_attractors.py": 15,
-    "test_distributed.py": 15,
+    "test_distributed.py": 10,
     "test_startup.py": 14,
     "test_sweep.py": 14,
     "test_runge_kutta.py": 13,

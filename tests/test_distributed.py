@@ -1,10 +1,11 @@
 """Sweeps over several processes under `jax.distributed`, on this machine.
 
 Two processes (coordinator on 127.0.0.1, one CPU device each, CPU collectives over
-gloo) split the chunks of one sweep; the npz they write must be the same file, byte
-for byte, as one process's: members are independent and every chunk has the same
-shape, so which process computes a chunk cannot change a bit. A run killed mid-sweep
-finishes with `--resume` to the same bytes.
+gloo) split the chunks of one sweep. A pair killed mid-sweep finishes with `--resume`
+to the same bytes as one process's run: members are independent and every chunk has
+the same shape, so which process computes a chunk, and when, cannot change a bit.
+That an uninterrupted pair writes those bytes too (and drops its checkpoint) is one
+of the layouts of tests/test_same_bytes.py.
 """
 
 import os
@@ -65,14 +66,6 @@ def reference(tmp_path_factory):
     command, env = _jaxpend([*SWEEP, "--chunk-size", "8", "--out", str(out)], _env())
     subprocess.run(command, env=env, check=True, capture_output=True, timeout=240)
     return out.read_bytes()
-
-
-def test_two_processes_write_the_same_bytes_as_one(tmp_path, reference):
-    out = tmp_path / "two.npz"
-    args = [*SWEEP, "--chunk-size", "8", "--out", str(out), "--checkpoint", str(tmp_path / "ck")]
-    _wait(_start_pair(args, _free_port()))
-    assert out.read_bytes() == reference
-    assert not (tmp_path / "ck").exists()  # dropped once the result was written
 
 
 def test_killed_two_process_sweep_resumes_to_the_same_bytes(tmp_path, reference):

@@ -113,6 +113,8 @@ def test_the_same_bytes_after_any_device_layout(tmp_path_factory, order):
                 ],
                 cache,
             )
+            # The finished chunks are dropped once the result is written.
+            assert not checkpoint.exists()
         else:
             simulate_out = tmp_path / f"simulate-{step}.npz"
             _run_commands(
