@@ -442,7 +442,7 @@ def structure(xla_flags, n=20_000):
     optimised HLO text."""
     code = f"""
 import json, numpy as np, jax, jaxpend
-import jaxpend._engine.sweep as engine
+import jaxpend._engine.executor as engine
 from jaxpend._integration.blocks import AutoSchedule
 texts = []
 apply = engine._apply_jit
@@ -677,7 +677,10 @@ def report(meta, timings, scan, structures, counts, peak, configs):
                     "hoisted loops",
                 ],
                 [
-                    [
+                    # A failed probe says so (its error's last line), not a row of None.
+                    [flags or "(none)", "failed: " + s["error"].strip().splitlines()[-1]] + [""] * 5
+                    if "error" in s
+                    else [
                         flags or "(none)",
                         s.get("devices"),
                         s.get("schedule"),
