@@ -350,6 +350,54 @@ def _forget_cells(plan: QueuePlan, carry: QueueCarry) -> QueueCarry:
     )
 
 
-segment_jit = jax.jit(_segment, static_argnums=0, donate_argnums=2)
+def _batch_last(leaf):
+    """The spec of a batch-last array (every non-scalar of a segment), or replicated."""
+    spec = jax.sharding.PartitionSpec
+    return spec(*([None] * (leaf.ndim - 1)), "batch") if leaf.ndim else spec()
+
+
+def _whole(tree):
+    """Every leaf of `tree` whole on every device."""
+    return jax.tree_util.tree_map(lambda _: jax.sharding.PartitionSpec(), tree)
+
+
+def _segment_per_device(plan: QueuePlan, model, carry: QueueCarry, tables: Tables, numbers):
+    """`_segment` run by each device on its own slots (`shard_map`), with no
+    communication between the devices.
+
+    Partitioned by XLA instead, the batch-wide tests that skip work nobody needs (the
+    `jnp.any` before `settled_period`'s searches) are all-reduces across the devices.
+    On XLA's CPU backend a program holding a collective aborts the process once enough
+    such executions are queued at once (each device's part blocks a thread of the shared
+    pool at the rendezvous: "Termination timeout for all reduce", exit 134; seen with
+    64 chunks per round). Per device, each test covers that device's slots: what a
+    member computes is unchanged (a search is skipped only where it would find nothing
+    for any slot it covers), and no device waits for another."""
+    if plan.mesh is None or plan.mesh.size == 1:
+        return _segment(plan, model, carry, tables, numbers)
+    local = dataclasses.replace(plan, mesh=None)  # within a device: nothing to pin
+    spec = jax.sharding.PartitionSpec
+    carry_specs = jax.tree_util.tree_map(_batch_last, carry)
+    # `_segment`'s report: one value per slot, and `point` (n, slots).
+    report_specs = {name: spec("batch") for name in ("code", "entry", "period", "winding")}
+    report_specs["point"] = spec(None, "batch")
+    run = jax.shard_map(
+        lambda *args: _segment(local, *args),
+        mesh=plan.mesh,
+        in_specs=(
+            jax.tree_util.tree_map(_batch_last, model),
+            carry_specs,
+            _whole(tables),
+            _whole(numbers),
+        ),
+        out_specs=(carry_specs, report_specs),
+        # Every output is per slot (batch-sharded), none claimed replicated: the check
+        # of varying values would only ask for casts of the loops' zero-filled starts.
+        check_vma=False,
+    )
+    return run(model, carry, tables, numbers)
+
+
+segment_jit = jax.jit(_segment_per_device, static_argnums=0, donate_argnums=2)
 refill_jit = jax.jit(_refill, static_argnums=0, donate_argnums=1)
 forget_cells_jit = jax.jit(_forget_cells, static_argnums=0, donate_argnums=1)

@@ -281,8 +281,10 @@ class _Queue:
         return take
 
     def write_tables(self) -> None:
+        # Every slot may read any entry of its group: the tables are whole on every
+        # device (sharded along their last axis, each segment would gather them).
         arrays = self.registry.tables(self.dtype)
-        self.tables = self._put(Tables(**arrays))
+        self.tables = jax.device_put(Tables(**arrays), self.replicated)
 
     def round(self) -> None:
         """One segment of every slot, then the host's reading of it."""
