@@ -11,7 +11,10 @@ twice each time: cold (it compiles) and warm, with the persistent compile cache 
 command line keeps (an empty folder of its own first); the ratio is given for both.
 Fractions are compared per attractor (matched through pybasin's template initial
 states, which jaxpend also follows) by z = (f_jaxpend - f_pybasin) / sqrt(SE_1^2 +
-SE_2^2), the two estimates being independent samples of N each. bSTAB's ground truth
+SE_2^2), the two estimates being independent samples: jaxpend's N seeded states (the
+same in every run), and pybasin's runs pooled (each draws N states of its own, and one
+run's fractions moved by up to 3 of their standard errors from the others' on
+2026-12-18, so a comparison with a single run says little). bSTAB's ground truth
 (MATLAB, N = 4000, pybasin's tests/integration/*.json) is printed beside them.
 
 pybasin needs Python >= 3.12 with pybasin, torch and jax (`--pybasin-python`, default
@@ -53,11 +56,14 @@ def _run(argv, env=None):
 
 
 def _compare(case, ours, theirs):
+    """Rows of fractions and z. `theirs`: pybasin's runs, pooled (each draws its own
+    random states, so R runs are one sample of R N); jaxpend's runs are seeded, the
+    same states every time, so one of them is its sample."""
     rows = []
-    n_ours, n_theirs = ours["n"], theirs["n"]
+    n_ours, n_theirs = ours["n"], sum(run["n"] for run in theirs)
     by_id = {a["id"]: a for a in ours["attractors"]}
     for label, reference in BSTAB[case].items():
-        f_theirs = theirs["fractions"].get(label, 0.0)
+        f_theirs = sum(run["fractions"].get(label, 0.0) * run["n"] for run in theirs) / n_theirs
         ident = ours["template_ids"].get(label)
         f_ours = by_id[ident]["fraction"] if ident in by_id else float("nan")
         se = np.hypot(
@@ -113,7 +119,7 @@ def main():
                 flush=True,
             )
         seconds = {k: float(np.median([r["seconds"] for r in v])) for k, v in runs.items()}
-        rows = _compare(case, runs["jaxpend"][-1], runs["pybasin"][-1])
+        rows = _compare(case, runs["jaxpend"][-1], runs["pybasin"])
         out[case] = {"runs": runs, "seconds": seconds, "fractions": rows,
                      "ratio": seconds["pybasin"] / seconds["jaxpend"],
                      "ratio_warm": seconds["pybasin"] / seconds["jaxpend_warm"]}  # fmt: skip
@@ -129,7 +135,8 @@ def main():
             + ("; provisional, load > 1.5" if max(loads) > 1.5 else "")
             + ")",
             "",
-            "| attractor | jaxpend | pybasin | z | bSTAB (N = 4000) | jaxpend's kind |",
+            f"| attractor | jaxpend | pybasin ({len(runs['pybasin'])} runs pooled) | z | "
+            "bSTAB (N = 4000) | jaxpend's kind |",
             "|---|---|---|---|---|---|",
         ]
         for r in rows:
