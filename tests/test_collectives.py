@@ -38,17 +38,20 @@ def test_an_attractor_segment_on_two_devices_holds_no_collective(monkeypatch):
     texts = []
     segment = slot_chunks.segment_jit
 
-    def spy(plan, *arrays):
+    def spy(plan, model, carry, *arrays):
         if not texts:
-            texts.append(segment.lower(plan, *arrays).compile().as_text())
-        return segment(plan, *arrays)
+            text = segment.lower(plan, model, carry, *arrays).compile().as_text()
+            texts.append((text, len(carry.y.sharding.device_set)))
+        return segment(plan, model, carry, *arrays)
 
     monkeypatch.setattr(slot_chunks, "segment_jit", spy)
     model = jaxpend.DampedDrivenPendulum(A=1.35)
     y0 = np.stack([np.linspace(-3, 3, 16), np.zeros(16)], axis=1)
     found = jaxpend.find_attractors(model, y0=y0, solver=diffrax.Heun(), max_periods=64)
     assert len(found.labels) == 16 and len(texts) == 1
-    assert _collectives(texts[0]) == []
+    text, devices = texts[0]
+    assert devices == 2  # the slots split over the devices: the program that could wait
+    assert _collectives(text) == []
 
 
 def test_a_sweep_chunk_on_two_devices_holds_no_collective(monkeypatch):
@@ -60,10 +63,13 @@ def test_a_sweep_chunk_on_two_devices_holds_no_collective(monkeypatch):
     apply = executor._apply_jit
 
     def spy(kernel, model, y0):
-        texts.append(apply.lower(kernel, model, y0).compile().as_text())
+        text = apply.lower(kernel, model, y0).compile().as_text()
+        texts.append((text, len(y0.sharding.device_set)))
         return apply(kernel, model, y0)
 
     monkeypatch.setattr(executor, "_apply_jit", spy)
     jaxpend.bifurcation(A=np.linspace(1.3, 1.5, 16), quiet=True, **SHORT_SWEEP)
-    assert len(texts) == 1 and "sharding=" in texts[0]  # split over the devices
-    assert _collectives(texts[0]) == []
+    assert len(texts) == 1
+    text, devices = texts[0]
+    assert devices == 2  # the chunk split over the devices
+    assert _collectives(text) == []

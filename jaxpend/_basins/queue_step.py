@@ -57,6 +57,7 @@ __all__ = [
     "refill_jit",
     "forget_cells_jit",
     "empty_carry",
+    "batch_last",
 ]
 
 RUNNING, HOME_PERIODIC, HOME_APERIODIC, NEW_PERIODIC, NEW_APERIODIC, DIVERGED, UNSETTLED = range(7)
@@ -152,14 +153,21 @@ class Tables(eqx.Module):
     cells: jax.Array
 
 
+def batch_last(leaf) -> jax.sharding.PartitionSpec:
+    """How the queue splits an array over its mesh ("batch"): along its last axis, the
+    slots; a scalar whole on every device."""
+    ndim = jnp.ndim(leaf)
+    spec = jax.sharding.PartitionSpec
+    return spec(*([None] * (ndim - 1)), "batch") if ndim else spec()
+
+
 def _pinned(plan: QueuePlan, tree):
     """Every array of `tree` constrained to the batch sharding of `plan.mesh`."""
     if plan.mesh is None:
         return tree
-    spec = jax.sharding.PartitionSpec
 
     def pin(leaf):
-        sharding = jax.sharding.NamedSharding(plan.mesh, spec(*([None] * (leaf.ndim - 1)), "batch"))
+        sharding = jax.sharding.NamedSharding(plan.mesh, batch_last(leaf))
         return jax.lax.with_sharding_constraint(leaf, sharding)
 
     return jax.tree_util.tree_map(pin, tree)
@@ -350,12 +358,6 @@ def _forget_cells(plan: QueuePlan, carry: QueueCarry) -> QueueCarry:
     )
 
 
-def _batch_last(leaf):
-    """The spec of a batch-last array (every non-scalar of a segment), or replicated."""
-    spec = jax.sharding.PartitionSpec
-    return spec(*([None] * (leaf.ndim - 1)), "batch") if leaf.ndim else spec()
-
-
 def _whole(tree):
     """Every leaf of `tree` whole on every device."""
     return jax.tree_util.tree_map(lambda _: jax.sharding.PartitionSpec(), tree)
@@ -363,21 +365,18 @@ def _whole(tree):
 
 def _segment_per_device(plan: QueuePlan, model, carry: QueueCarry, tables: Tables, numbers):
     """`_segment` run by each device on its own slots (`shard_map`), with no
-    communication between the devices.
+    communication between the devices (docs/design.md, "No device waits for another").
 
     Partitioned by XLA instead, the batch-wide tests that skip work nobody needs (the
-    `jnp.any` before `settled_period`'s searches) are all-reduces across the devices.
-    On XLA's CPU backend a program holding a collective aborts the process once enough
-    such executions are queued at once (each device's part blocks a thread of the shared
-    pool at the rendezvous: "Termination timeout for all reduce", exit 134; seen with
-    64 chunks per round). Per device, each test covers that device's slots: what a
-    member computes is unchanged (a search is skipped only where it would find nothing
-    for any slot it covers), and no device waits for another."""
+    `jnp.any` before `settled_period`'s searches) are all-reduces across the devices,
+    and XLA's CPU backend aborts once enough executions holding one are queued. Per
+    device, each test covers that device's slots: what a member computes is unchanged
+    (a search is skipped only where it would find nothing for any slot it covers)."""
     if plan.mesh is None or plan.mesh.size == 1:
         return _segment(plan, model, carry, tables, numbers)
     local = dataclasses.replace(plan, mesh=None)  # within a device: nothing to pin
     spec = jax.sharding.PartitionSpec
-    carry_specs = jax.tree_util.tree_map(_batch_last, carry)
+    carry_specs = jax.tree_util.tree_map(batch_last, carry)
     # `_segment`'s report: one value per slot, and `point` (n, slots).
     report_specs = {name: spec("batch") for name in ("code", "entry", "period", "winding")}
     report_specs["point"] = spec(None, "batch")
@@ -385,7 +384,7 @@ def _segment_per_device(plan: QueuePlan, model, carry: QueueCarry, tables: Table
         lambda *args: _segment(local, *args),
         mesh=plan.mesh,
         in_specs=(
-            jax.tree_util.tree_map(_batch_last, model),
+            jax.tree_util.tree_map(batch_last, model),
             carry_specs,
             _whole(tables),
             _whole(numbers),

@@ -54,6 +54,7 @@ from .queue_step import (
     RUNNING,
     QueuePlan,
     Tables,
+    batch_last,
 )
 from .registry import Registry
 from .section_cells import cells_of_bits
@@ -146,20 +147,15 @@ class QueueResult:
 
 
 def _shardings(mesh):
-    P = jax.sharding.PartitionSpec
-
     def batch(leaf):
-        return jax.sharding.NamedSharding(mesh, P(*([None] * (np.ndim(leaf) - 1)), "batch"))
+        return jax.sharding.NamedSharding(mesh, batch_last(leaf))
 
-    return batch, jax.sharding.NamedSharding(mesh, P())
+    return batch, jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec())
 
 
-def _put(tree, batch, replicated):
+def _put(tree, batch):
     # One call for the whole tree: a round places a few small arrays per chunk.
-    shardings = jax.tree_util.tree_map(
-        lambda leaf: batch(leaf) if np.ndim(leaf) else replicated, tree
-    )
-    return jax.device_put(tree, shardings)
+    return jax.device_put(tree, jax.tree_util.tree_map(batch, tree))
 
 
 class _Queue:
@@ -193,7 +189,7 @@ class _Queue:
         self.tables = None
 
     def _put(self, tree):
-        return _put(tree, self.batch_of, self.replicated)
+        return _put(tree, self.batch_of)
 
     def resize(self, size: int, keep):
         """A batch of `size` slots: empty, or the slots `keep` of the current one."""
