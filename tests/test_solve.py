@@ -39,11 +39,14 @@ def test_agrees_with_dop853_over_fifty_seconds(five):
 
 def test_batch_equals_loop_of_single_solves(five):
     for i, amplitude in enumerate(AMPLITUDES):
-        single = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=float(amplitude)), ts=TS, t1=50.0)
-        # Same arithmetic; only XLA's vector versus scalar code paths may round a
-        # multiply-add differently (1 ulp, 1e-16), which the transient chaos of these
-        # members amplifies by up to ~1e4 in 50 s (measured 3e-12 at A = 1.2 by t = 60).
-        np.testing.assert_allclose(five.ys[i], single.ys, rtol=0, atol=1e-10)
+        # A given per member, as in the batch (a shared A makes the drive term one scalar
+        # per stage, which rounds otherwise): the same arithmetic in the same loop code
+        # (both batches padded to 16 members), so the same bits. (Unpadded, XLA's scalar
+        # code for a short batch rounded a multiply-add otherwise, 1 ulp, which this
+        # chaos grew to 3e-12 by t = 60.)
+        model = jaxpend.DampedDrivenPendulum(A=np.array([amplitude]))
+        single = jaxpend.simulate(model, ts=TS, t1=50.0)
+        np.testing.assert_array_equal(five.ys[i], single.ys[0])
 
 
 def test_failed_member_is_isolated(five):
@@ -210,50 +213,33 @@ def test_max_steps_fails_only_the_member_that_reaches_it(implicit):
     assert np.all(np.isfinite(sol.ys[:2]))
 
 
-# A device holding exactly 8 members (one LANES block) runs code whose roundings differ
-# from a device holding 16 or more (~2e-14 after 30 s): measured on this 2-core AVX2 CPU,
-# where 16, 24, ..., 64 members on one device all agree with each other for the first 8.
-_EIGHT_PER_DEVICE = pytest.mark.xfail(
-    strict=True,
-    reason="jaxpend bug (reported): simulate splits 16 members 8 per device, and a member's "
-    "bits then differ from one device holding all 16",
-)
-
-
-# The xfail case saves at whole drive periods only (step ends, no dense output: half
-# the program to compile): the rounding difference is in the steps themselves and shows
-# there too (2.5e-14). The case that must hold saves between steps, the default path.
-_WHOLE_PERIODS = dict(ts=3 * np.pi * np.arange(4))
-_BETWEEN_STEPS = dict(n_save=11)
-
-
-@pytest.mark.parametrize(
-    "n, saves",
-    [pytest.param(16, _WHOLE_PERIODS, marks=_EIGHT_PER_DEVICE), (32, _BETWEEN_STEPS)],
-    ids=["16", "32"],
-)
-def test_simulate_splits_the_batch_over_local_devices_bit_for_bit(n, saves, monkeypatch):
-    """On the two host devices of every test process (conftest.py) a batch of 16 or 32 is
-    computed half on each device (whole vector registers per device), and every member
-    is the same to the last bit as on one device."""
-    import jaxpend._integration.simulate as simulate_module
-
-    def run():
-        model = jaxpend.DampedDrivenPendulum(A=np.linspace(1.3, 1.5, n))
-        return jaxpend.simulate(model, t1=30.0, **saves)
-
-    split = run()
+def test_simulate_splits_the_batch_over_local_devices_bit_for_bit():
+    """On the two host devices of every test process (conftest.py) a batch of 32 is
+    computed half on each device, and every member is the same to the last bit as in a
+    batch of three on one device. Unpadded, a batch of under 16 members (and the last
+    few of one whose length is not a multiple of 8) ran other loop code and differed by
+    ~1e-14 after 30 s; a device holding 8 of 16 members did too."""
+    amplitudes = np.linspace(1.3, 1.5, 32)
+    split = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=amplitudes), t1=30.0, n_save=11)
     assert len(split.ys.sharding.device_set) == 2
-    # The same call kept on one device: the reference.
-    monkeypatch.setattr(simulate_module, "_spread_over_devices", lambda shape: None)
-    alone = run()
+    picked = [0, 17, 31]
+    alone = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=amplitudes[picked]), t1=30.0, n_save=11)
     assert len(alone.ys.sharding.device_set) == 1
-    np.testing.assert_array_equal(np.asarray(split.ys), np.asarray(alone.ys))
+    np.testing.assert_array_equal(np.asarray(split.ys)[picked], np.asarray(alone.ys))
 
 
-def test_a_batch_that_does_not_split_into_whole_registers_stays_on_one_device():
-    from jaxpend._integration.simulate import _spread_over_devices
+def test_the_batch_is_padded_to_whole_vectors_and_split_only_into_full_shares():
+    from jaxpend._integration.lanes import lane_layout
 
-    # 15, or 8 (4 per device): not 8 members on each of the two devices.
-    assert _spread_over_devices((15,)) is None and _spread_over_devices((8,)) is None
-    assert _spread_over_devices((3, 16)) is not None  # the batch's last axis is split
+    # (padded length, split?) on the two host devices: at least 16 members a device,
+    # each share a multiple of 8.
+    layouts = {n: lane_layout(n) for n in (1, 15, 16, 31, 32, 33, 48)}
+    assert {n: (padded, spread is not None) for n, (padded, spread) in layouts.items()} == {
+        1: (16, False),
+        15: (16, False),
+        16: (16, False),
+        31: (32, False),
+        32: (32, True),
+        33: (48, True),
+        48: (48, True),
+    }

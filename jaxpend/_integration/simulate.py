@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float, Int
 
-from .._core.defaults import DEFAULT_STEPS_PER_PERIOD, LANES, MAX_STEPS_LIMIT
+from .._core.defaults import DEFAULT_STEPS_PER_PERIOD, MAX_STEPS_LIMIT
 from .._core.errors import InputError
 from .._core.memory import check_fits_in_memory
 from .._core.precision import resolve_dtype
@@ -33,6 +33,7 @@ from .._numerics.runge_kutta import DOPRI8, Dopri8, state_shaped
 from ..models import batch_shape, cast_model
 from ..models._base import state_names_of
 from .fixed_steps import constant_step_plan, solve_constant_steps
+from .lanes import lane_layout, padded_batch
 
 __all__ = ["Simulation", "simulate", "initial_state", "batched_initial_state"]
 
@@ -207,9 +208,12 @@ def simulate(
     - `max_steps`: default: the constant-step count, or 100000 for adaptive steps.
     - `precision`: "float64" (default) or "float32".
 
-    With constant steps shared by the batch, the batch is split over the local devices
-    (`jax.local_devices()`) along its last axis when that divides evenly; every member
-    is computed with the same arithmetic wherever it lands.
+    With constant steps shared by the batch, every member is computed by the same loop
+    code, so its results are the same to the last bit whatever its batch mates, their
+    number and the device count (for parameters given the same way: per member, or one
+    value shared by the batch): the batch is padded to a multiple of 8 members and at
+    least 16, and split over the local devices (`jax.local_devices()`) where each gets
+    at least 16.
 
     **Returns:** a `Simulation`.
 
@@ -266,11 +270,11 @@ def simulate(
     )
     # The plain loop of _fixed_steps.py serves explicit Runge-Kutta solvers; others
     # (implicit, multistep) keep diffeqsolve, which knows their root finders' failures.
-    stepping, spread = None, None
+    stepping, spread, padded = None, None, members
     if shared_step and n_steps <= max_steps and _is_explicit(solver):
         method, max_steps = ("on_grid" if on_grid else "constant"), None
         stepping = _stepping_of(solver)
-        spread = _spread_over_devices(shape)
+        padded, spread = lane_layout(members)
     else:
         method = "shared" if shared_step else "each"
         solver, stepsize_controller = _diffeqsolve_defaults(solver, stepsize_controller)
@@ -291,6 +295,7 @@ def simulate(
         np.dtype(dtype),
         method,
         spread,
+        padded,
     )
     if adaptive:
         c = stepsize_controller
@@ -351,25 +356,6 @@ def _diffeqsolve_defaults(solver, controller):
     return solver, diffrax.ConstantStepSize() if controller is None else controller
 
 
-def _spread_over_devices(shape: tuple[int, ...]):
-    """A sharding of the state (n, *shape) over the local devices along the batch's last
-    axis, or None where there is one device, the axis does not split into a multiple of
-    `LANES` members per device (then a member's bits would depend on the device count),
-    or the process is one of several (each keeps its own members on its own devices)."""
-    devices = jax.local_devices()
-    if (
-        len(devices) < 2
-        or jax.process_count() > 1
-        or not shape
-        or shape[-1] % (LANES * len(devices))
-    ):
-        return None
-    mesh = jax.sharding.Mesh(np.asarray(devices), ("batch",))
-    return jax.sharding.NamedSharding(
-        mesh, jax.sharding.PartitionSpec(*([None] * len(shape)), "batch")
-    )
-
-
 def _checked_initial_state(y0, dtype, n: int):
     """`y0` checked on the host like `batched_initial_state`, and its batch shape.
 
@@ -414,19 +400,22 @@ def _integrate_program(
     dtype,
     method,
     spread,
+    padded,
 ):
     """One compiled program from the user's model and y0 to the final states and status.
 
     `method`: "constant" (the plain loop of `stepping`, one shared constant step),
     "on_grid" (the same, every save on a step's end), "shared" (one diffeqsolve of
     `solver` over the batched state) or "each" (diffeqsolve vmapped over members).
-    `spread`: a sharding for the state over devices, or None.
+    The constant-step paths run the batch flattened and padded to `padded` members
+    (`lanes.py`); `spread`: a sharding of that state over devices, or None.
     """
     model = cast_model(model, dtype)
     y0, _ = batched_initial_state(model, y0, dtype)
-    if spread is not None:
-        y0 = jax.lax.with_sharding_constraint(y0, spread)
     if method in ("constant", "on_grid"):
+        model, y0 = padded_batch(model, y0, shape, padded)
+        if spread is not None:
+            y0 = jax.lax.with_sharding_constraint(y0, spread)
         ys, failed = solve_constant_steps(
             state_shaped(model),
             stepping,
@@ -439,6 +428,8 @@ def _integrate_program(
             n_steps,
             on_grid=method == "on_grid",
         )
+        # (n_save, 2, padded) -> (n_save, 2, *shape): the copies dropped.
+        ys = ys[..., : math.prod(shape)].reshape((*ys.shape[:2], *shape))
         num_steps = n_steps
     else:
         from .diffeqsolve import solve_batch, solve_each

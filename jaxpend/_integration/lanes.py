@@ -1,0 +1,71 @@
+"""How `simulate`'s constant-step paths lay a batch out: padded to whole vectors, split
+over the local devices only into full shares.
+
+XLA's CPU loops round a multiply-add alike for every member of a long enough batch whose
+length is a multiple of the vector width, but a batch of under 16 members (all of them),
+and the last few members of one whose length is not a multiple of the width, get other
+loop code (scalar, or unrolled) and other last bits: up to ~1e-14 after 30 s of the
+paper's pendulum, which chaos grows. So a member's bits depended on its batch mates and
+on the device count (measured for batches of 1 to 64 members, on one device and two;
+tests/test_solve.py checks a batch of 32 split over two devices against one of 3, and
+a batch of 5 against single members). Padding every device's share to a multiple of `LANES` members and to
+at least `FEWEST_PER_DEVICE` runs every member through the same code. (The sweep engine
+pads its chunks to whole vectors too, `_engine/layout.py`.)
+"""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._core.defaults import LANES
+
+__all__ = ["FEWEST_PER_DEVICE", "lane_layout", "padded_batch"]
+
+# The fewest members one device's loop may hold (measured on AVX2: 16 and more agree).
+FEWEST_PER_DEVICE = 2 * LANES
+
+
+def lane_layout(members: int) -> tuple[int, object]:
+    """The padded batch length of the constant-step paths, and the sharding of their
+    state (n, padded) over the local devices along the batch (None: one device).
+
+    The batch is split only where every device gets at least `FEWEST_PER_DEVICE`
+    members, and never in a process that is one of several (each keeps its own members
+    on its own devices); either way a member's bits are those of any other layout.
+    """
+    devices = jax.local_devices()
+    split = len(devices) >= 2 and jax.process_count() == 1
+    split = split and members >= FEWEST_PER_DEVICE * len(devices)
+    count = len(devices) if split else 1
+    per_device = max(FEWEST_PER_DEVICE, -(-members // count))
+    padded = count * (-(-per_device // LANES) * LANES)
+    if not split:
+        return padded, None
+    mesh = jax.sharding.Mesh(np.asarray(devices), ("batch",))
+    return padded, jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec(None, "batch"))
+
+
+def padded_batch(model, y0, shape: tuple[int, ...], padded: int):
+    """The model's batched parameters and y0 (n, *shape) flattened to one batch axis and
+    padded to `padded` members with copies of the last one (whose results are dropped).
+
+    A parameter shared by the batch (0-d) stays shared, so that a term of shared
+    parameters only (a fixed drive `A sin(omega t)`) is computed once per stage, as in
+    the sweeps (docs/design.md, "Fixed parameters shared by the batch"). That scalar
+    arithmetic rounds otherwise than the members' vector code, so a member of `A=1.35`
+    and one of `A=[1.35]` may differ in their last bits; each is the same whatever its
+    batch mates.
+    """
+    members = math.prod(shape)
+
+    def pad(leaf):  # (*lead, *shape) -> (*lead, padded)
+        flat = leaf.reshape((*leaf.shape[: leaf.ndim - len(shape)], members))
+        copies = jnp.repeat(flat[..., -1:], padded - members, axis=-1)
+        return jnp.concatenate([flat, copies], axis=-1)
+
+    model = jax.tree_util.tree_map(
+        lambda leaf: pad(jnp.broadcast_to(leaf, shape)) if jnp.ndim(leaf) else leaf, model
+    )
+    return model, pad(y0)
