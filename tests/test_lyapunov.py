@@ -174,6 +174,12 @@ def test_members_are_independent_of_their_batch_mates(pendulum_batch):
     np.testing.assert_array_equal(
         np.asarray(other.exponents[1]), np.asarray(pendulum_batch.exponents[1])
     )
+    # And alone: a batch of one member compiles to other code, which rounded otherwise
+    # (8e-11 in the exponents, before the pass ran a lone member with copies of itself).
+    alone = tangent_lyapunov(_batch(A=(1.5,), beta=(0.5,)), history=True, samples=4, **SHORT)
+    np.testing.assert_array_equal(
+        np.asarray(alone.exponents[0]), np.asarray(pendulum_batch.exponents[1])
+    )
 
 
 def test_usable_inside_jit(pendulum_batch):
@@ -290,6 +296,12 @@ def cross_check():
 @pytest.mark.slow
 def test_tangent_matches_renormalised_pair_on_the_papers_chaotic_case(cross_check):
     tangent, pair = (x[0] for x in cross_check)
+    # The paper's member alone is the batch's to the last bit (a batch of one member
+    # compiles to other code, which rounded otherwise before the estimate ran a lone
+    # member with copies of itself; `_integration/lanes.py`).
+    model = jaxpend.DampedDrivenPendulum(A=jnp.asarray(CROSS_A[:1]), omega=jnp.asarray([2 / 3]))
+    alone = two_trajectory_lyapunov(model, periods=1000, transient=0).lambda_max
+    np.testing.assert_array_equal(np.asarray(alone)[0], pair)
     # Two estimators of the same limit, each with a finite-time spread of a few percent
     # at 1000 periods (measured: 0.1129 vs 0.1140 at 2000); the issue asks for 10%.
     assert tangent > 0.05

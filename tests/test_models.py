@@ -275,16 +275,13 @@ def test_a_batch_of_three_equals_three_single_runs():
     together = jaxpend.simulate(batch, cls.initial_state, 0.0, t1, ts=ts)
     assert together.status.shape == (3,)
     for member, value in enumerate(values):
-        alone = jaxpend.simulate(cls(**{parameter: value}), cls.initial_state, 0.0, t1, ts=ts)
-        assert alone.ys.shape == (len(ts), 2)
-        # Not bit for bit: a batch of 1 is compiled to scalar code and a batch of 3 to
-        # vector code, whose roundings may differ by an ulp (docs/design.md, section 1),
-        # and the chaotic members amplify an ulp ~10x over these few periods. 1e-13
-        # (relative, with an absolute floor for zero crossings) says that the members do
-        # not see each other, while allowing for that rounding.
-        np.testing.assert_allclose(
-            together.ys[member], alone.ys, rtol=1e-13, atol=1e-13, err_msg=f"{parameter}={value}"
-        )
+        # The parameter given per member, as in the batch (shared, a 0-d value's terms
+        # are computed once, in scalar code, and may round otherwise: docs/design.md,
+        # section 1): both batches are padded to the same loop code, so the same bits.
+        alone = cls(**{parameter: jnp.asarray([value])})
+        alone = jaxpend.simulate(alone, cls.initial_state, 0.0, t1, ts=ts)
+        assert alone.ys.shape == (1, len(ts), 2)
+        np.testing.assert_array_equal(together.ys[member], alone.ys[0], err_msg=f"{value}")
 
 
 # ---------------------------------------------------------------------------------------

@@ -30,10 +30,12 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float, Int
 
+from .._core.defaults import LANES
 from .._core.errors import InputError
 from .._core.memory import check_fits_in_memory
 from .._core.precision import resolve_dtype
 from .._core.status import STATUS_NONFINITE, STATUS_OK
+from .._integration.lanes import padded_batch, unpadded
 from .._integration.simulate import batched_initial_state
 from .._integration.stepping import (
     DEFAULT_SOLVER,
@@ -181,6 +183,10 @@ def _two_trajectory(
     solver,
     steps_per_period,
 ):
+    # A lone member runs with copies of itself, as in the pass (`integrate_pass`): alone
+    # it would compile to other code, which rounds otherwise.
+    batch = y0.shape[1:]
+    model, y0 = padded_batch(model, y0, batch, max(math.prod(batch), LANES))
     shape = y0.shape[1:]
     dtype = y0.dtype
     period = jnp.broadcast_to(model.drive_period, shape)
@@ -233,6 +239,6 @@ def _two_trajectory(
     finite = jnp.isfinite(lam) & jnp.all(jnp.isfinite(y), axis=0)
     lam = jnp.where(finite, lam, jnp.nan)
     if estimates is not None:
-        estimates = jnp.moveaxis(estimates, 0, -1)
+        estimates = jnp.moveaxis(unpadded(estimates, batch), 0, -1)
     status = jnp.where(finite, STATUS_OK, STATUS_NONFINITE).astype(jnp.int32)
-    return lam, estimates, count, status
+    return unpadded(lam, batch), estimates, unpadded(count, batch), unpadded(status, batch)

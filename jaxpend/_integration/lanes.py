@@ -1,16 +1,23 @@
-"""How `simulate`'s constant-step paths lay a batch out: padded to whole vectors, split
-over the local devices only into full shares.
+"""How a batch is laid out for XLA's loops, so that a member's bits do not depend on its
+batch.
 
-XLA's CPU loops round a multiply-add alike for every member of a long enough batch whose
-length is a multiple of the vector width, but a batch of under 16 members (all of them),
-and the last few members of one whose length is not a multiple of the width, get other
-loop code (scalar, or unrolled) and other last bits: up to ~1e-14 after 30 s of the
-paper's pendulum, which chaos grows. So a member's bits depended on its batch mates and
-on the device count (measured for batches of 1 to 64 members, on one device and two;
-tests/test_solve.py checks a batch of 32 split over two devices against one of 3, and
-a batch of 5 against single members). Padding every device's share to a multiple of `LANES` members and to
-at least `FEWEST_PER_DEVICE` runs every member through the same code. (The sweep engine
-pads its chunks to whole vectors too, `_engine/layout.py`.)
+XLA's CPU code for a batch depends on its length. On this 2-core AVX2 machine:
+
+- `simulate`'s constant-step loop rounds a multiply-add alike for every member of a
+  batch of 16 or more whose length is a multiple of the vector width. A shorter batch
+  (all of its members), and the last few members of one whose length is not such a
+  multiple, get other loop code and other last bits: up to ~1e-14 after 30 s of the
+  paper's pendulum, which chaos grows. Measured for batches of 1 to 64 members, on one
+  device and two.
+- The pass (`one_pass.integrate_pass`: `stroboscope`, `tangent_lyapunov`) and the
+  two-trajectory estimate round alike for any batch but one of a single member.
+
+So `simulate` pads every device's share to a multiple of `LANES` members and to at least
+`FEWEST_PER_DEVICE` (`lane_layout`), and the pass and the two-trajectory estimate pad a
+lone member to `LANES`, with copies of the last member whose results are dropped
+(`padded_batch`, `unpadded`). The sweep engine pads its chunks likewise
+(`_engine/layout.py`, `blocks.py`). tests/test_solve.py and tests/test_section.py check
+single members against their batches.
 """
 
 import math
@@ -21,7 +28,7 @@ import numpy as np
 
 from .._core.defaults import LANES
 
-__all__ = ["FEWEST_PER_DEVICE", "lane_layout", "padded_batch"]
+__all__ = ["FEWEST_PER_DEVICE", "lane_layout", "padded_batch", "unpadded"]
 
 # The fewest members one device's loop may hold (measured on AVX2: 16 and more agree).
 FEWEST_PER_DEVICE = 2 * LANES
@@ -69,3 +76,8 @@ def padded_batch(model, y0, shape: tuple[int, ...], padded: int):
         lambda leaf: pad(jnp.broadcast_to(leaf, shape)) if jnp.ndim(leaf) else leaf, model
     )
     return model, pad(y0)
+
+
+def unpadded(array, shape: tuple[int, ...]):
+    """An output of a padded batch, (..., padded), as the batch's own (..., *shape)."""
+    return array[..., : math.prod(shape)].reshape((*array.shape[:-1], *shape))

@@ -40,16 +40,19 @@ float32 angle (~2000 rad) would carry only 1e-4 rad of resolution.
 """
 
 import dataclasses
+import math
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int
 
+from .._core.defaults import LANES
 from .._numerics.gram_schmidt import gram_schmidt, initial_tangents
 from .._numerics.runge_kutta import VectorFieldTerm
 from ..models._base import angles_of
 from .blocks import FLAT, AutoSchedule, BlockSchedule, advance_in_blocks
+from .lanes import padded_batch, unpadded
 from .settings import PassSettings, ReadsPassSettings
 from .stepping import PhaseTime, advance_one_period
 from .tangent import Tangent
@@ -321,7 +324,14 @@ def integrate_pass(
     `PassPlan` in one program, each loop whole.
     `schedule` (`blocks.py`) is how the loops walk the batch: by default the one
     `schedule_for` picks for a batch on one device; it changes no result.
+
+    The batch runs flattened to one axis, and a lone member with copies of itself
+    (dropped): a batch of one member compiles to other (scalar) code, which rounds
+    otherwise (`blocks.py`, "Same bits"), so a member's bits would depend on whether it
+    came alone.
     """
+    shape = y0.shape[1:]
+    model, y0 = padded_batch(model, y0, shape, max(math.prod(shape), LANES))
     angles = angles_of(model) if angles is None else angles
     samples = periods if samples is None else samples
     settings = PassSettings(
@@ -343,4 +353,4 @@ def integrate_pass(
     carry = plan.start(model, y0)
     for loop, periods in enumerate(plan.loops):
         carry = plan.advance(loop, model, carry, 0, periods)
-    return plan.finish(carry)
+    return jax.tree_util.tree_map(lambda array: unpadded(array, shape), plan.finish(carry))
