@@ -133,6 +133,11 @@ def test_a_member_does_not_depend_on_its_batch_mates(controller):
     # member by 14 rad at t = 200 between these two batches (measured); independent
     # members agree bit for bit in the same code path.
     np.testing.assert_array_equal(first, second)
+    if not isinstance(controller, diffrax.ConstantStepSize):
+        # And alone (constant steps: test_batch_equals_loop_of_single_solves). A lone
+        # member compiled to other code, which moved it by 9.8e-5 at t = 200, before it ran
+        # with copies of itself (`_integration/lanes.py`).
+        np.testing.assert_array_equal(chaotic_member([1.5], 0), first)
 
 
 def test_float32_is_an_option_and_is_reported():

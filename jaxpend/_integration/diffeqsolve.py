@@ -7,6 +7,9 @@ import diffrax
 import jax
 import jax.numpy as jnp
 
+from .._core.defaults import LANES
+from .lanes import pad_members, unpadded
+
 __all__ = ["solve_batch", "solve_each"]
 
 
@@ -28,11 +31,18 @@ def solve_batch(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps):
 
 
 def solve_each(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, shape):
-    """vmap over the flattened batch: every member its own (adaptive) step sizes."""
+    """vmap over the flattened batch: every member its own (adaptive) step sizes. A lone
+    member runs with copies of itself (`lanes.py`): alone it compiles to other code,
+    which rounds otherwise."""
     size = math.prod(shape)
-    flat_model = jax.tree_util.tree_map(lambda p: jnp.broadcast_to(p, shape).reshape(size), model)
-    flat_y0 = y0.reshape(y0.shape[0], size)
-    flat_dt0 = jnp.broadcast_to(dt0, shape).reshape(size)
+    padded = max(size, LANES)
+
+    def flat(leaf):
+        return pad_members(jnp.broadcast_to(leaf, shape).reshape(size), padded)
+
+    flat_model = jax.tree_util.tree_map(flat, model)
+    flat_y0 = pad_members(y0.reshape(y0.shape[0], size), padded)
+    flat_dt0 = flat(dt0)
 
     def one(member, y0_member, dt0_member):
         return solve_batch(
@@ -42,4 +52,4 @@ def solve_each(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, s
     ys, steps, failed = jax.vmap(one, in_axes=(0, 1, 0), out_axes=(2, 0, 0))(
         flat_model, flat_y0, flat_dt0
     )
-    return ys.reshape(ys.shape[:2] + shape), steps.reshape(shape), failed.reshape(shape)
+    return unpadded(ys, shape), unpadded(steps, shape), unpadded(failed, shape)

@@ -10,14 +10,15 @@ XLA's CPU code for a batch depends on its length. On this 2-core AVX2 machine:
   paper's pendulum, which chaos grows. Measured for batches of 1 to 64 members, on one
   device and two.
 - The pass (`one_pass.integrate_pass`: `stroboscope`, `tangent_lyapunov`) and the
-  two-trajectory estimate round alike for any batch but one of a single member.
+  two-trajectory estimate round alike for any batch but one of a single member, and so
+  does `simulate`'s per-member adaptive path (`diffeqsolve.solve_each`).
 
 So `simulate` pads every device's share to a multiple of `LANES` members and to at least
-`FEWEST_PER_DEVICE` (`lane_layout`), and the pass and the two-trajectory estimate pad a
-lone member to `LANES`, with copies of the last member whose results are dropped
-(`padded_batch`, `unpadded`). The sweep engine pads its chunks likewise
-(`_engine/layout.py`, `blocks.py`). tests/test_solve.py and tests/test_section.py check
-single members against their batches.
+`FEWEST_PER_DEVICE` (`lane_layout`), and the others pad a lone member to `LANES`, with
+copies of the last member whose results are dropped (`padded_batch`, `pad_members`,
+`unpadded`). The sweep engine pads its chunks likewise (`_engine/layout.py`,
+`blocks.py`). tests/test_solve.py, tests/test_section.py and tests/test_lyapunov.py
+check single members against their batches.
 """
 
 import math
@@ -28,7 +29,7 @@ import numpy as np
 
 from .._core.defaults import LANES
 
-__all__ = ["FEWEST_PER_DEVICE", "lane_layout", "padded_batch", "unpadded"]
+__all__ = ["FEWEST_PER_DEVICE", "lane_layout", "pad_members", "padded_batch", "unpadded"]
 
 # The fewest members one device's loop may hold (measured on AVX2: 16 and more agree).
 FEWEST_PER_DEVICE = 2 * LANES
@@ -68,14 +69,18 @@ def padded_batch(model, y0, shape: tuple[int, ...], padded: int):
     members = math.prod(shape)
 
     def pad(leaf):  # (*lead, *shape) -> (*lead, padded)
-        flat = leaf.reshape((*leaf.shape[: leaf.ndim - len(shape)], members))
-        copies = jnp.repeat(flat[..., -1:], padded - members, axis=-1)
-        return jnp.concatenate([flat, copies], axis=-1)
+        return pad_members(leaf.reshape((*leaf.shape[: leaf.ndim - len(shape)], members)), padded)
 
     model = jax.tree_util.tree_map(
         lambda leaf: pad(jnp.broadcast_to(leaf, shape)) if jnp.ndim(leaf) else leaf, model
     )
     return model, pad(y0)
+
+
+def pad_members(flat, padded: int):
+    """`flat` (..., members) padded to (..., padded) with copies of its last member."""
+    copies = jnp.repeat(flat[..., -1:], padded - flat.shape[-1], axis=-1)
+    return jnp.concatenate([flat, copies], axis=-1)
 
 
 def unpadded(array, shape: tuple[int, ...]):
