@@ -155,9 +155,9 @@ def test_float32_is_an_option_and_is_reported():
 
 
 def test_float64_is_the_default():
-    # The single member's span and saves of test_batch_equals_loop_of_single_solves:
-    # its program, not one more.
-    sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(), ts=TS, t1=50.0)
+    # The single member (A per member), span and saves of
+    # test_batch_equals_loop_of_single_solves: its program, not one more.
+    sol = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=np.array([1.2])), ts=TS, t1=50.0)
     assert sol.precision == "float64" and sol.ys.dtype == jnp.float64
 
 

@@ -30,12 +30,11 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float, Int
 
-from .._core.defaults import LANES
 from .._core.errors import InputError
 from .._core.memory import check_fits_in_memory
 from .._core.precision import resolve_dtype
 from .._core.status import STATUS_NONFINITE, STATUS_OK
-from .._integration.lanes import padded_batch, unpadded
+from .._integration.lanes import FEWEST_MEMBERS, padded_batch, unpadded
 from .._integration.simulate import batched_initial_state
 from .._integration.stepping import (
     DEFAULT_SOLVER,
@@ -186,7 +185,7 @@ def _two_trajectory(
     # A lone member runs with copies of itself, as in the pass (`integrate_pass`): alone
     # it would compile to other code, which rounds otherwise.
     batch = y0.shape[1:]
-    model, y0 = padded_batch(model, y0, batch, max(math.prod(batch), LANES))
+    model, y0 = padded_batch(model, y0, batch, max(math.prod(batch), FEWEST_MEMBERS))
     shape = y0.shape[1:]
     dtype = y0.dtype
     period = jnp.broadcast_to(model.drive_period, shape)

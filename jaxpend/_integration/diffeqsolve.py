@@ -7,8 +7,7 @@ import diffrax
 import jax
 import jax.numpy as jnp
 
-from .._core.defaults import LANES
-from .lanes import pad_members, unpadded
+from .lanes import FEWEST_MEMBERS, pad_members, unpadded
 
 __all__ = ["solve_batch", "solve_each"]
 
@@ -35,7 +34,7 @@ def solve_each(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, s
     member runs with copies of itself (`lanes.py`): alone it compiles to other code,
     which rounds otherwise."""
     size = math.prod(shape)
-    padded = max(size, LANES)
+    padded = max(size, FEWEST_MEMBERS)
 
     def flat(leaf):
         return pad_members(jnp.broadcast_to(leaf, shape).reshape(size), padded)

@@ -14,7 +14,8 @@ XLA's CPU code for a batch depends on its length. On this 2-core AVX2 machine:
   does `simulate`'s per-member adaptive path (`diffeqsolve.solve_each`).
 
 So `simulate` pads every device's share to a multiple of `LANES` members and to at least
-`FEWEST_PER_DEVICE` (`lane_layout`), and the others pad a lone member to `LANES`, with
+`FEWEST_PER_DEVICE` (`lane_layout`), and the others pad a lone member to
+`FEWEST_MEMBERS`, with
 copies of the last member whose results are dropped (`padded_batch`, `pad_members`,
 `unpadded`). The sweep engine pads its chunks likewise (`_engine/layout.py`,
 `blocks.py`). tests/test_solve.py, tests/test_section.py and tests/test_lyapunov.py
@@ -29,10 +30,21 @@ import numpy as np
 
 from .._core.defaults import LANES
 
-__all__ = ["FEWEST_PER_DEVICE", "lane_layout", "pad_members", "padded_batch", "unpadded"]
+__all__ = [
+    "FEWEST_MEMBERS",
+    "FEWEST_PER_DEVICE",
+    "lane_layout",
+    "pad_members",
+    "padded_batch",
+    "unpadded",
+]
 
 # The fewest members one device's loop may hold (measured on AVX2: 16 and more agree).
 FEWEST_PER_DEVICE = 2 * LANES
+# The fewest members of a pass or of the per-member adaptive path: a batch of one is the
+# degenerate case that XLA compiles to scalar code. Two compile and run about as one
+# does; eight cost clearly more (docs/design.md, "How a batch stays ... independent").
+FEWEST_MEMBERS = 2
 
 
 def lane_layout(members: int) -> tuple[int, object]:

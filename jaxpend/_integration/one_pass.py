@@ -47,12 +47,11 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int
 
-from .._core.defaults import LANES
 from .._numerics.gram_schmidt import gram_schmidt, initial_tangents
 from .._numerics.runge_kutta import VectorFieldTerm
 from ..models._base import angles_of
 from .blocks import FLAT, AutoSchedule, BlockSchedule, advance_in_blocks
-from .lanes import padded_batch, unpadded
+from .lanes import FEWEST_MEMBERS, padded_batch, unpadded
 from .settings import PassSettings, ReadsPassSettings
 from .stepping import PhaseTime, advance_one_period
 from .tangent import Tangent
@@ -331,7 +330,7 @@ def integrate_pass(
     came alone.
     """
     shape = y0.shape[1:]
-    model, y0 = padded_batch(model, y0, shape, max(math.prod(shape), LANES))
+    model, y0 = padded_batch(model, y0, shape, max(math.prod(shape), FEWEST_MEMBERS))
     angles = angles_of(model) if angles is None else angles
     samples = periods if samples is None else samples
     settings = PassSettings(
