@@ -175,7 +175,7 @@ def test_members_are_independent_of_their_batch_mates(pendulum_batch):
         np.asarray(other.exponents[1]), np.asarray(pendulum_batch.exponents[1])
     )
     # And alone: a batch of one member compiles to other code, which rounded otherwise
-    # (8e-11 in the exponents, before the pass ran a lone member with copies of itself).
+    # (7e-3 in these 60 periods of chaos, before the pass ran a lone member with a copy).
     alone = tangent_lyapunov(_batch(A=(1.5,), beta=(0.5,)), history=True, samples=4, **SHORT)
     np.testing.assert_array_equal(
         np.asarray(alone.exponents[0]), np.asarray(pendulum_batch.exponents[1])
@@ -297,8 +297,8 @@ def cross_check():
 def test_tangent_matches_renormalised_pair_on_the_papers_chaotic_case(cross_check):
     tangent, pair = (x[0] for x in cross_check)
     # The paper's member alone is the batch's to the last bit (a batch of one member
-    # compiles to other code, which rounded otherwise before the estimate ran a lone
-    # member with copies of itself; `_integration/lanes.py`).
+    # compiles to other code, which rounded otherwise, 4.4e-4 here, before the estimate
+    # ran a lone member with a copy of itself; `_integration/lanes.py`).
     model = jaxpend.DampedDrivenPendulum(A=jnp.asarray(CROSS_A[:1]), omega=jnp.asarray([2 / 3]))
     alone = two_trajectory_lyapunov(model, periods=1000, transient=0).lambda_max
     np.testing.assert_array_equal(np.asarray(alone)[0], pair)

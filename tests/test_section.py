@@ -28,7 +28,7 @@ def test_samples_are_the_states_at_whole_drive_periods():
         atol=1e-11,
     )
     # A member alone is the same member of the batch to the last bit. (A batch of one
-    # member compiles to other code, which rounded otherwise: 3e-13 here, before the
+    # member compiles to other code, which rounded otherwise: 1.8e-15 here, before the
     # pass ran a lone member with copies of itself; `_integration/lanes.py`.)
     alone = jaxpend.stroboscope(
         jaxpend.DampedDrivenPendulum(A=amplitudes[1:]), transient=3, samples=4

@@ -41,9 +41,8 @@ def test_batch_equals_loop_of_single_solves(five):
     for i, amplitude in enumerate(AMPLITUDES):
         # A given per member, as in the batch (a shared A makes the drive term one scalar
         # per stage, which rounds otherwise): the same arithmetic in the same loop code
-        # (both batches padded to 16 members), so the same bits. (Unpadded, XLA's scalar
-        # code for a short batch rounded a multiply-add otherwise, 1 ulp, which this
-        # chaos grew to 3e-12 by t = 60.)
+        # (both batches padded to 16 members), so the same bits. (Unpadded, XLA's code
+        # for a short batch rounded a multiply-add otherwise: 2.2e-16 here by t = 50.)
         model = jaxpend.DampedDrivenPendulum(A=np.array([amplitude]))
         single = jaxpend.simulate(model, ts=TS, t1=50.0)
         np.testing.assert_array_equal(five.ys[i], single.ys[0])

@@ -182,7 +182,7 @@ def _two_trajectory(
     solver,
     steps_per_period,
 ):
-    # A lone member runs with copies of itself, as in the pass (`integrate_pass`): alone
+    # A lone member runs with a copy of itself, as in the pass (`integrate_pass`): alone
     # it would compile to other code, which rounds otherwise.
     batch = y0.shape[1:]
     model, y0 = padded_batch(model, y0, batch, max(math.prod(batch), FEWEST_MEMBERS))

@@ -31,7 +31,7 @@ def solve_batch(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps):
 
 def solve_each(model, y0, t0, t1, dt0, save_ts, solver, controller, max_steps, shape):
     """vmap over the flattened batch: every member its own (adaptive) step sizes. A lone
-    member runs with copies of itself (`lanes.py`): alone it compiles to other code,
+    member runs with a copy of itself (`lanes.py`): alone it compiles to other code,
     which rounds otherwise."""
     size = math.prod(shape)
     padded = max(size, FEWEST_MEMBERS)

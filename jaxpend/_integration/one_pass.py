@@ -324,7 +324,7 @@ def integrate_pass(
     `schedule` (`blocks.py`) is how the loops walk the batch: by default the one
     `schedule_for` picks for a batch on one device; it changes no result.
 
-    The batch runs flattened to one axis, and a lone member with copies of itself
+    The batch runs flattened to one axis, and a lone member with a copy of itself
     (dropped): a batch of one member compiles to other (scalar) code, which rounds
     otherwise (`blocks.py`, "Same bits"), so a member's bits would depend on whether it
     came alone.
