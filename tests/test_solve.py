@@ -135,7 +135,7 @@ def test_a_member_does_not_depend_on_its_batch_mates(controller):
     if not isinstance(controller, diffrax.ConstantStepSize):
         # And alone (constant steps: test_batch_equals_loop_of_single_solves). A lone
         # member compiled to other code, which moved it by 9.8e-5 at t = 200, before it ran
-        # with copies of itself (`_integration/lanes.py`).
+        # with a copy of itself (`_integration/lanes.py`).
         np.testing.assert_array_equal(chaotic_member([1.5], 0), first)
 
 
@@ -221,8 +221,8 @@ def test_simulate_splits_the_batch_over_local_devices_bit_for_bit():
     """On the two host devices of every test process (conftest.py) a batch of 32 is
     computed half on each device, and every member is the same to the last bit as in a
     batch of three on one device. Unpadded, a batch of under 16 members (and the last
-    few of one whose length is not a multiple of 8) ran other loop code and differed by
-    ~1e-14 after 30 s; a device holding 8 of 16 members did too."""
+    few of one whose length is not a multiple of the vector width) ran other loop code
+    and differed by ~1e-14 after 30 s; a device holding 8 of 16 members did too."""
     amplitudes = np.linspace(1.3, 1.5, 32)
     split = jaxpend.simulate(jaxpend.DampedDrivenPendulum(A=amplitudes), t1=30.0, n_save=11)
     assert len(split.ys.sharding.device_set) == 2

@@ -50,6 +50,7 @@ import jax.numpy as jnp
 
 from .._core.errors import InputError
 from .._core.xla_flags import HOISTED_LOOPS_FLAG, loops_hoisted
+from .lanes import pad_members
 
 __all__ = [
     "AutoSchedule",
@@ -188,11 +189,7 @@ def advance_in_blocks(advance, schedule: BlockSchedule, model, carry, *args):
     def split(leaf):
         # (..., batch) -> (..., groups, padded): each group's share, its tail padded with
         # copies of its last member.
-        leaf = leaf.reshape(*leaf.shape[:-1], groups, share)
-        if padded > share:
-            tail = jnp.repeat(leaf[..., -1:], padded - share, axis=-1)
-            leaf = jnp.concatenate([leaf, tail], axis=-1)
-        return leaf
+        return pad_members(leaf.reshape(*leaf.shape[:-1], groups, share), padded)
 
     def join(leaf):
         return leaf[..., :share].reshape(*leaf.shape[:-2], batch)

@@ -15,11 +15,11 @@ XLA's CPU code for a batch depends on its length. On this 2-core AVX2 machine:
 
 So `simulate` pads every device's share to a multiple of `LANES` members and to at least
 `FEWEST_PER_DEVICE` (`lane_layout`), and the others pad a lone member to
-`FEWEST_MEMBERS`, with
-copies of the last member whose results are dropped (`padded_batch`, `pad_members`,
-`unpadded`). The sweep engine pads its chunks likewise (`_engine/layout.py`,
-`blocks.py`). tests/test_solve.py, tests/test_section.py and tests/test_lyapunov.py
-check single members against their batches.
+`FEWEST_MEMBERS`, with copies of the last member whose results are dropped
+(`padded_batch`, `pad_members`, `unpadded`). The sweep engine pads its chunks likewise
+(`_engine/layout.py`), and the kernel's blocks their tails (`blocks.py`).
+tests/test_solve.py, tests/test_section.py and tests/test_lyapunov.py check single
+members against their batches.
 """
 
 import math
@@ -91,6 +91,8 @@ def padded_batch(model, y0, shape: tuple[int, ...], padded: int):
 
 def pad_members(flat, padded: int):
     """`flat` (..., members) padded to (..., padded) with copies of its last member."""
+    if padded == flat.shape[-1]:
+        return flat
     copies = jnp.repeat(flat[..., -1:], padded - flat.shape[-1], axis=-1)
     return jnp.concatenate([flat, copies], axis=-1)
 

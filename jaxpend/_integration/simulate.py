@@ -33,7 +33,7 @@ from .._numerics.runge_kutta import DOPRI8, Dopri8, state_shaped
 from ..models import batch_shape, cast_model
 from ..models._base import state_names_of
 from .fixed_steps import constant_step_plan, solve_constant_steps
-from .lanes import lane_layout, padded_batch
+from .lanes import lane_layout, padded_batch, unpadded
 
 __all__ = ["Simulation", "simulate", "initial_state", "batched_initial_state"]
 
@@ -428,8 +428,7 @@ def _integrate_program(
             n_steps,
             on_grid=method == "on_grid",
         )
-        # (n_save, 2, padded) -> (n_save, 2, *shape): the copies dropped.
-        ys = ys[..., : math.prod(shape)].reshape((*ys.shape[:2], *shape))
+        ys = unpadded(ys, shape)  # (n_save, 2, padded) -> (n_save, 2, *shape)
         num_steps = n_steps
     else:
         from .diffeqsolve import solve_batch, solve_each
