@@ -15,6 +15,10 @@
   [-1, 1] x [-0.5, 1]): 0.1955, 0.4945, 0.0275 + 0.02625, 0.25625.
 - Attractors.jl's double-well Duffing test (x'' + 0.15 x' - x + x^3 = 0.2 cos t,
   [-2.2, 2.2]^2, 1000 random states): fractions 0.512 / 0.488.
+- A chaotic transient is no attractor: the same well driven at gamma = 0.318, where
+  many states wander chaotically for hundreds of periods before they settle onto the
+  one period-1 orbit: every label against the sweep's own pass after 2000 periods, and
+  the same labels with the states in another order.
 The fractions are compared within 4 combined standard errors sqrt(f (1 - f) / N).
 
 Every call shares one batch size (64 slots) and the settings of the section grid
@@ -85,8 +89,15 @@ def test_the_paper_chaos_is_one_chaotic_attractor():
     assert chaos.kind == "chaotic" and chaos.period == 0
     assert chaos.fraction == 1.0 and chaos.fraction_error == 0.0
     assert 0.09 < chaos.lambda_1 < 0.13
-    assert chaos.points.shape[0] >= 128 and len(chaos.cells) > 10
+    assert chaos.points.shape[0] == 512 and len(chaos.cells) > 10
     assert (result.periods > 0).all()
+    # Its points (what lambda_1 starts from and continuation matches by) come from the
+    # first member in queue order, not from whichever members located it first: that
+    # first member with another batch-mate gives the same bits (`representative_points.py`).
+    first = result.initial_states[0]
+    again = find_attractors(A=1.5, y0=np.stack([first, first + 0.5]), **COMMON)
+    np.testing.assert_array_equal(again.attractors[0].points, chaos.points)
+    assert again.attractors[0].lambda_1 == chaos.lambda_1
 
 
 def test_diverging_members_are_their_own_class():
@@ -161,6 +172,29 @@ def test_the_double_well_fractions_of_attractorsjl():
     assert set(fractions) == {1, 2}
     assert _close(max(fractions.values()), 0.512, 1000, 1000)
     assert _close(min(fractions.values()), 0.488, 1000, 1000)
+
+
+def test_a_chaotic_transient_is_no_attractor_whatever_the_schedule():
+    """The code before the witnesses (`witnesses.py`) registered this transient as a
+    chaotic attractor of about 40% of these 200 states, and its share depended on the
+    schedule: with the same states in another order 33 labels changed (and 500 states
+    gave 3-23% on three batch sizes)."""
+    duffing = jaxpend.Duffing(delta=0.15, alpha=-1.0, beta=1.0, gamma=0.318, omega=1.0)
+    result = find_attractors(duffing, x0=(-2.2, 2.2), v0=(-2.2, 2.2), samples=200, seed=1, **COMMON)
+    assert [(a.kind, a.period) for a in result.attractors] == [("periodic", 1)]
+    assert result.unsettled == 0 and result.diverged == 0
+    # The transients ran their course: a tenth of the members needed 200+ periods.
+    assert np.percentile(result.periods, 90) > 200
+    # Another order: other members run side by side and reach the section first.
+    order = np.random.default_rng(0).permutation(200)
+    other = find_attractors(duffing, y0=result.initial_states[order], **COMMON)
+    np.testing.assert_array_equal(other.labels, result.labels[order])
+    # After 2000 periods (beyond every member's settling) each one sits on the cycle
+    # (to 1e-6, the period tolerance its point was found to).
+    states = result.initial_states.T
+    last = jaxpend.stroboscope(duffing, (states[0], states[1]), transient=2000, samples=1)
+    point = result.attractors[0].points[0]
+    np.testing.assert_allclose(np.asarray(last.ys)[:, 0], np.tile(point, (200, 1)), atol=1e-6)
 
 
 @pytest.mark.parametrize(

@@ -16,7 +16,10 @@ import pytest
 
 import jaxpend
 from jaxpend._basins.queue_step import (
+    HOME_APERIODIC,
     HOME_PERIODIC,
+    RUNNING,
+    UNSETTLED,
     QueuePlan,
     Tables,
     empty_carry,
@@ -58,7 +61,6 @@ NUMBERS = {
     "home_tol": np.float64(1e-3),
     "match_tol": np.float64(1e-3),
     "horizon": np.float64(1e6),
-    "max_periods": np.int32(10**6),
     "lower": np.array([-np.pi, -4.0]),
     "upper": np.array([np.pi, 4.0]),
     "long": np.bool_(True),
@@ -76,6 +78,20 @@ def _tables(points=None):
     )
 
 
+def _refill(carry, mask, y0, active, *, limit=10**6, may_locate=True):
+    size = len(mask)
+    return refill_jit(
+        PLAN,
+        carry,
+        mask,
+        y0,
+        np.zeros(size, np.int32),
+        active,
+        np.full(size, limit, np.int32),
+        np.full(size, may_locate),
+    )
+
+
 def _run(size, slot, start, segments, *, churn):
     """The history of the member starting at `start` in slot `slot` of a batch of
     `size`, after each segment; with `churn`, every other slot gets a new member at
@@ -85,7 +101,7 @@ def _run(size, slot, start, segments, *, churn):
     y0 = rng.uniform(-2, 2, (2, size))
     y0[:, slot] = start
     every = np.ones(size, bool)
-    carry = refill_jit(PLAN, carry, every, y0, np.zeros(size, np.int32), every)
+    carry = _refill(carry, every, y0, every)
     model = jaxpend.DampedDrivenPendulum(A=1.5)
     histories = []
     for _ in range(segments):
@@ -93,9 +109,7 @@ def _run(size, slot, start, segments, *, churn):
         histories.append(np.asarray(carry.history[:, :, slot]))
         if churn:
             mask = np.arange(size) != slot
-            carry = refill_jit(
-                PLAN, carry, mask, rng.uniform(-2, 2, (2, size)), np.zeros(size, np.int32), every
-            )
+            carry = _refill(carry, mask, rng.uniform(-2, 2, (2, size)), every)
     return histories, int(np.asarray(carry.age)[slot])
 
 
@@ -123,6 +137,74 @@ def test_a_member_is_the_same_bits_whatever_its_neighbours_do():
     np.testing.assert_array_equal(np.asarray(record.samples[:, :, 0]), churned[-1])
 
 
+def test_a_resumed_member_goes_on_as_if_it_had_never_stopped():
+    """Witnesses and the members of a chaotic transient resume from the state they
+    stopped in (`witnesses.py`): 3 segments, then the state put into another slot of
+    another batch for 3 more, is the same bits as 6 segments in one slot (A = 1.5,
+    chaotic: any difference in the last bit would grow)."""
+    start = np.array([0.3, -0.7])
+    straight, _ = _run(8, 5, start, 6, churn=False)
+    model = jaxpend.DampedDrivenPendulum(A=1.5)
+    every = np.ones(8, bool)
+    carry = _refill(empty_carry(PLAN, 8, np.float64), every, np.repeat(start[:, None], 8, 1), every)
+    for _ in range(3):
+        carry, _ = segment_jit(PLAN, model, carry, _tables(), NUMBERS)
+    stopped = np.asarray(carry.y[:, 0])
+    y0 = np.random.default_rng(2).uniform(-2, 2, (2, 8))
+    y0[:, 6] = stopped
+    carry = _refill(empty_carry(PLAN, 8, np.float64), every, y0, every)
+    for _ in range(3):
+        carry, _ = segment_jit(PLAN, model, carry, _tables(), NUMBERS)
+    np.testing.assert_array_equal(np.asarray(carry.history[:, :, 6]), straight[-1])
+
+
+def _witness_run(tables, segments, limit):
+    """Codes per segment, and the final carry, of 8 copies of a chaotic member (A =
+    1.5): the even slots may locate, the odd ones are witnesses."""
+    model = jaxpend.DampedDrivenPendulum(A=1.5)
+    size, every = 8, np.ones(8, bool)
+    y0 = np.repeat(np.array([[0.3], [-0.7]]), size, 1)
+    flags = np.arange(size) % 2 == 0
+    carry = refill_jit(
+        PLAN,
+        empty_carry(PLAN, size, np.float64),
+        every,
+        y0,
+        np.zeros(size, np.int32),
+        every,
+        np.full(size, limit, np.int32),
+        flags,
+    )
+    codes = []
+    for _ in range(segments):
+        carry, report = segment_jit(PLAN, model, carry, tables, NUMBERS)
+        codes.append(np.asarray(report["code"]))
+    return np.asarray(codes), carry, flags
+
+
+def test_a_witness_never_starts_the_recurrence_test():
+    codes, carry, flags = _witness_run(_tables(), 80, 10**6)  # locators start at 77
+    locating = np.asarray(carry.locating)
+    assert (locating[flags] >= 0).all() and (locating[~flags] == -1).all()
+    assert (codes[:, ~flags] == RUNNING).all()
+    y = np.asarray(carry.y)
+    np.testing.assert_array_equal(y[:, flags], y[:, ~flags])  # the flag changes no arithmetic
+
+
+def test_a_witness_does_not_go_home_on_a_chaotic_set_and_stops_at_its_limit():
+    # Every cell is the known non-periodic set's: a member that may locate goes home
+    # after chaotic_hits = 8 samples (2 segments); a witness runs to its limit.
+    tables = _tables()
+    everywhere = Tables(
+        points=tables.points,
+        period_bound=tables.period_bound,
+        cells=np.full_like(tables.cells, 0xFFFFFFFF),
+    )
+    codes, _, flags = _witness_run(everywhere, 6, 24)
+    assert (codes[:1, flags] == RUNNING).all() and (codes[1:, flags] == HOME_APERIODIC).all()
+    assert (codes[:5, ~flags] == RUNNING).all() and (codes[5, ~flags] == UNSETTLED).all()
+
+
 def test_home_needs_consecutive_samples_near_a_known_cycle():
     """A member started on a known cycle point goes home at its first check; one far
     from it does not. (The cycle is the A = 1.35 rotation's, from a settled run.)"""
@@ -133,7 +215,7 @@ def test_home_needs_consecutive_samples_near_a_known_cycle():
     y0[:, 0] = (1.7064427386, -1.6468088921)  # the winding -1 cycle point (test_basins)
     y0[:, 1] = (0.0, 3.0)
     every = np.ones(size, bool)
-    carry = refill_jit(PLAN, carry, every, y0, np.zeros(size, np.int32), every)
+    carry = _refill(carry, every, y0, every)
     carry, report = segment_jit(PLAN, model, carry, _tables(y0[:, :1].T), NUMBERS)
     code = np.asarray(report["code"])
     assert code[0] == HOME_PERIODIC and np.asarray(report["entry"])[0] == 0
@@ -220,6 +302,24 @@ def test_registry_matches_cycles_and_joins_overlapping_sets():
     assert int(tables["period_bound"]) == 1
     periodic, aperiodic = registry.entry_ids()
     assert periodic == [[a, other]] and aperiodic == [[z]]
+
+
+def test_a_dropped_set_leaves_the_tables_and_marks_its_zone():
+    grid = SectionCells((8, 8), (), (0.0, 0.0), (1.0, 1.0))
+    registry = Registry(
+        1, grid, match_tol=1e-3, max_period=4, periodic_entries=2, aperiodic_entries=2
+    )
+    x = registry.add_aperiodic(0, [1, 2], np.zeros((2, 2)), 0.0)
+    y = registry.add_aperiodic(0, [40, 41], np.ones((2, 2)), 0.0)
+    registry.tables(np.float64)
+    assert registry.drop(x) == x and registry.live_roots() == [y]
+    assert registry.changed
+    tables = registry.tables(np.float64)
+    assert registry.entry_ids()[1] == [[y]]
+    assert tables["cells"][0, 1].sum() == 0  # one entry left, the other zero
+    # A set touching the transient zone is not registered; one elsewhere joins y.
+    assert registry.add_aperiodic(0, [2, 9], np.zeros((2, 2)), 0.0) == -1
+    assert registry.add_aperiodic(0, [41, 50], np.zeros((2, 2)), 0.0) == y
 
 
 def test_registry_warns_when_a_cycle_lies_in_a_chaotic_set():

@@ -29,9 +29,9 @@ class AttractorSettings:
     `segment` (8), `home_tol` (None: 10 x `match_tol`), `consecutive` (3), `max_periods`
     (2000). Non-periodic attractors: `cells` (None: 32 per component of a 2-D state),
     `box` (None: from the first segment), `recurrences` (100), `locate` (128),
-    `chaotic_hits` (16). `horizon` (1e6), `batch` (None: 4096 slots per CPU device, 65536 per GPU),
-    `lyapunov` (None: for the non-periodic attractors only), `lyapunov_periods` (500),
-    `quiet` (True).
+    `chaotic_hits` (16), `witnesses` (8). `horizon` (1e6), `batch` (None: 4096 slots
+    per CPU device, 65536 per GPU), `lyapunov` (None: for the non-periodic attractors
+    only), `lyapunov_periods` (500), `quiet` (True).
 
     **Raises:** `InputError` naming the setting, the value and what is allowed.
     """
@@ -83,6 +83,12 @@ class AttractorSettings:
         16,
         "consecutive samples in a known non-periodic attractor's cells that send a member home",
         minimum=1,
+    )
+    witnesses: int = option(
+        8,
+        "members per non-periodic attractor that run on to max-periods to confirm it "
+        "(one that leaves it shows a chaotic transient; 0: none)",
+        minimum=0,
     )
     horizon: float = option(
         1e6, "a member beyond this (any non-angle component) has diverged", metavar="X"

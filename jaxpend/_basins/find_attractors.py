@@ -21,7 +21,9 @@ each member tested after each segment on the device:
    32 over `box`): after `recurrences` (100) consecutive samples in cells the member
    had visited before, the cells of its next `locate` (128) samples are its
    attractor's set. Sets that share a cell are one attractor (a union-find: partial
-   sets of one chaotic attractor, located by different members, are joined).
+   sets of one chaotic attractor, located by different members, are joined). Its
+   first `witnesses` (8) members run on to `max_periods`: one that leaves it shows a
+   chaotic transient, which is dropped and its members resumed (`witnesses.py`).
 4. **Diverged**: a state that is not finite, or beyond `horizon` in a non-angle
    component. **Unsettled**: none of the above after `max_periods` (2000).
 
@@ -32,9 +34,9 @@ tangent pass started on it, which names its kind (`attractor_lyapunov.py`).
 
 - Two non-periodic attractors closer than about two cells are one (their sets, dilated
   by a cell for the home test, touch): refine `cells` or set the `box`.
-- A long chaotic transient (near a crisis) or a sticky region can pass the recurrence
-  test: the transient's set is then an attractor of its own, or joins one; raise
-  `recurrences`.
+- A chaotic transient (near a crisis) or a sticky region passes the recurrence test;
+  the witnesses catch one that ends within `max_periods`. One whose witnesses all
+  outlive `max_periods` stays an attractor within that horizon: raise `max_periods`.
 - A cycle whose multiplier is within ~1e-3 of 1 (beside a bifurcation) converges too
   slowly for `tol` over `min_repeat` comparisons to place it within `match_tol`: such a
   member can be labelled as a separate cycle, or unsettled.
@@ -89,7 +91,7 @@ def find_attractors(model=None, *, y0=None, samples=None, seed=0, **keywords) ->
       `AttractorSettings` (`steps_per_period` 32, `precision` "float64", `tol`,
       `max_period` 64, `min_repeat` 16, `match_tol` 1e-3, `segment` 8, `home_tol`,
       `consecutive` 3, `max_periods` 2000, `cells`, `box`, `recurrences` 100, `locate`
-      128, `chaotic_hits` 16, `horizon` 1e6, `batch`, `lyapunov` None,
+      128, `chaotic_hits` 16, `witnesses` 8, `horizon` 1e6, `batch`, `lyapunov` None,
       `lyapunov_periods` 500, `quiet` True).
 
     **Returns:** an `Attractors`: the attractors (id, kind, period, winding, points,

@@ -18,8 +18,12 @@ says for each slot one of `CODES`:
   next `locate` samples are its attractor's set (Attractors.jl's
   `consecutive_recurrences` and `attractor_locate_steps`);
 - `diverged`: its state is not finite or beyond the `horizon`;
-- `unsettled`: none of these after `max_periods` periods;
+- `unsettled`: none of these by its `limit` (the periods left of `max_periods`);
 - `running`: none yet.
+
+A slot whose `may_locate` is false (a witness of a non-periodic attractor,
+`witnesses.py`) neither starts the recurrence test nor goes home on a non-periodic set:
+it runs until it reaches a periodic attractor, diverges or comes to its limit.
 
 Everything is elementwise over the batch (the tables are gathered by each slot's
 group), so slots are independent and a batch sharded over devices needs no
@@ -56,6 +60,7 @@ __all__ = [
     "segment_jit",
     "refill_jit",
     "forget_cells_jit",
+    "forget_homes_jit",
     "empty_carry",
     "batch_last",
 ]
@@ -138,6 +143,8 @@ class QueueCarry(eqx.Module):
     home_streak: jax.Array  # (B,) int32 consecutive samples in that entry
     group: jax.Array  # (B,) int32 the slot's parameter value
     active: jax.Array  # (B,) bool whether the slot holds a member
+    limit: jax.Array  # (B,) int32 the age at which the member is unsettled
+    may_locate: jax.Array  # (B,) bool recurrence test and non-periodic homes allowed
 
 
 class Tables(eqx.Module):
@@ -191,6 +198,8 @@ def empty_carry(plan: QueuePlan, size: int, dtype) -> QueueCarry:
         home_streak=np.zeros(size, np.int32),
         group=np.zeros(size, np.int32),
         active=np.zeros(size, bool),
+        limit=np.zeros(size, np.int32),
+        may_locate=np.zeros(size, bool),
     )
 
 
@@ -246,13 +255,13 @@ def _segment(plan: QueuePlan, model, carry: QueueCarry, tables: Tables, numbers:
         seen = set_bit(seen, cell, jnp.ones_like(streak, bool))
         searching = locating < 0
         located = set_bit(located, cell, ~searching)
-        locating = jnp.where(
-            searching, jnp.where(streak >= recurrences, 0, -1), jnp.minimum(locating + 1, locate)
-        )
+        start = (streak >= recurrences) & carry.may_locate
+        locating = jnp.where(searching, jnp.where(start, 0, -1), jnp.minimum(locating + 1, locate))
         # Home in a known non-periodic attractor: the first entry holding this cell.
         entry = jnp.full((size,), -1, jnp.int32)
         for a in range(plan.aperiodic_entries - 1, -1, -1):
             entry = jnp.where(has_bit(sets[a], cell), a, entry)
+        entry = jnp.where(carry.may_locate, entry, -1)
         home_streak = jnp.where(entry >= 0, jnp.where(entry == home, home_streak + 1, 1), 0).astype(
             jnp.int32
         )
@@ -295,7 +304,7 @@ def _segment(plan: QueuePlan, model, carry: QueueCarry, tables: Tables, numbers:
     near = jnp.where(age >= plan.consecutive, near, -1)
 
     code = jnp.full((size,), RUNNING, jnp.int32)
-    code = jnp.where(age >= numbers["max_periods"], UNSETTLED, code)
+    code = jnp.where(age >= carry.limit, UNSETTLED, code)
     code = jnp.where(locating >= locate, NEW_APERIODIC, code)
     code = jnp.where(home_streak >= plan.chaotic_hits, HOME_APERIODIC, code)
     code = jnp.where(found > 0, NEW_PERIODIC, code)
@@ -316,14 +325,18 @@ def _segment(plan: QueuePlan, model, carry: QueueCarry, tables: Tables, numbers:
         home_streak=home_streak,
         group=carry.group,
         active=carry.active,
+        limit=carry.limit,
+        may_locate=carry.may_locate,
     )
     report = {"code": code, "entry": entry, "period": found, "winding": winding, "point": point}
     return _pinned(plan, carry), _pinned(plan, report)
 
 
-def _refill(plan: QueuePlan, carry: QueueCarry, mask, y0, group, active) -> QueueCarry:
-    """Slots `mask` (B,) emptied and given the members of initial state `y0` (n, B) and
-    `group` (B,); `active` (B,) is every slot's new flag."""
+def _refill(
+    plan: QueuePlan, carry: QueueCarry, mask, y0, group, active, limit, may_locate
+) -> QueueCarry:
+    """Slots `mask` (B,) emptied and given the members of state `y0` (n, B), `group`,
+    `limit` and `may_locate` (B,); `active` (B,) is every slot's new flag."""
     y0 = wrap_angles(jnp.asarray(y0, carry.y.dtype), plan.angles)[0]
 
     def reset(old, new):
@@ -344,6 +357,8 @@ def _refill(plan: QueuePlan, carry: QueueCarry, mask, y0, group, active) -> Queu
             home_streak=reset(carry.home_streak, 0),
             group=reset(carry.group, group),
             active=active,
+            limit=reset(carry.limit, limit),
+            may_locate=reset(carry.may_locate, may_locate),
         ),
     )
 
@@ -354,6 +369,16 @@ def _forget_cells(plan: QueuePlan, carry: QueueCarry) -> QueueCarry:
         plan,
         dataclasses.replace(
             carry, seen=jnp.zeros_like(carry.seen), streak=jnp.zeros_like(carry.streak)
+        ),
+    )
+
+
+def _forget_homes(plan: QueuePlan, carry: QueueCarry) -> QueueCarry:
+    """Every slot's streak in a non-periodic entry forgotten (the entries changed)."""
+    return _pinned(
+        plan,
+        dataclasses.replace(
+            carry, home=jnp.full_like(carry.home, -1), home_streak=jnp.zeros_like(carry.home_streak)
         ),
     )
 
@@ -400,3 +425,4 @@ def _segment_per_device(plan: QueuePlan, model, carry: QueueCarry, tables: Table
 segment_jit = jax.jit(_segment_per_device, static_argnums=0, donate_argnums=2)
 refill_jit = jax.jit(_refill, static_argnums=0, donate_argnums=1)
 forget_cells_jit = jax.jit(_forget_cells, static_argnums=0, donate_argnums=1)
+forget_homes_jit = jax.jit(_forget_homes, static_argnums=0, donate_argnums=1)

@@ -13,6 +13,11 @@ The queue (`work_queue.py`) hands the registry each member that settled by itsel
   every known set the new one touches, so that partial sets of one chaotic attractor,
   located by different members, end up as one.
 
+A non-periodic attractor that one of its witnesses left (`witnesses.py`) was a
+chaotic transient: `drop` takes it out of the tables and keeps its cells as the
+group's transient zone, where no member registers a non-periodic set again (such a
+member runs on instead). Its id stays in `found`, with no member labelled by it.
+
 Periodic and non-periodic attractors are never joined by their cells; where a cycle's
 cells fall inside a non-periodic set, the registry records a warning (a periodic window
 inside a chaotic band, or a grid too coarse to tell them apart).
@@ -91,6 +96,8 @@ class Registry:
         self.parent: list[int] = []
         self.periodic = [[] for _ in range(groups)]  # ids, in order of registration
         self.aperiodic = [[] for _ in range(groups)]
+        self.dropped: set[int] = set()  # roots of chaotic transients (`drop`)
+        self.transient = [np.zeros(0, np.int64) for _ in range(groups)]  # their cells
         self.warnings: list[str] = []
         self.changed = True
         self._entries = self._current_entries()
@@ -101,6 +108,24 @@ class Registry:
             self.parent[i] = self.parent[self.parent[i]]
             i = self.parent[i]
         return i
+
+    def live(self, i: int) -> bool:
+        """Whether attractor `i` is a root that was not dropped."""
+        return self.root(i) == i and i not in self.dropped
+
+    def live_roots(self) -> list[int]:
+        return [i for i in range(len(self.found)) if self.live(i)]
+
+    def drop(self, i: int) -> int:
+        """Attractor `i`'s root found to be a chaotic transient (module docstring); its
+        root is returned."""
+        r = self.root(i)
+        if r not in self.dropped:
+            self.dropped.add(r)
+            found = self.found[r]
+            self.transient[found.group] = np.union1d(self.transient[found.group], found.cells)
+            self.changed = True
+        return r
 
     def _new(self, found: Found) -> int:
         self.found.append(found)
@@ -143,14 +168,16 @@ class Registry:
     def add_aperiodic(self, group, cells, points, rotation) -> int:
         """The attractor of a member whose recurrence test located a non-periodic set:
         `cells` its locate phase's cells, `points` (m, n) section points, `rotation`
-        mean turns per drive period."""
+        mean turns per drive period. -1 for a set inside the group's transient zone."""
         cells = np.asarray(cells, np.int64)
         points = np.asarray(points, float)
+        if np.intersect1d(self.transient[group], cells).size:
+            return -1
         touching = sorted(
             {
                 self.root(i)
                 for i in self.aperiodic[group]
-                if self.root(i) == i and np.intersect1d(self.found[i].cells, cells).size
+                if self.live(i) and np.intersect1d(self.found[i].cells, cells).size
             }
         )
         if not touching:
@@ -186,7 +213,7 @@ class Registry:
     def _check_inside(self, group) -> None:
         for i in self.periodic[group]:
             for j in self.aperiodic[group]:
-                if self.root(j) != j:
+                if not self.live(j):
                     continue
                 if np.intersect1d(self.found[i].cells, self.found[j].cells).size:
                     message = (
@@ -202,8 +229,7 @@ class Registry:
     def _current_entries(self):
         periodic = [ids[: self.periodic_entries] for ids in self.periodic]
         aperiodic = [
-            [i for i in ids if self.root(i) == i][: self.aperiodic_entries]
-            for ids in self.aperiodic
+            [i for i in ids if self.live(i)][: self.aperiodic_entries] for ids in self.aperiodic
         ]
         return periodic, aperiodic
 

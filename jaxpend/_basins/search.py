@@ -2,8 +2,9 @@
 
 `search(members, settings)` is the core shared by `find_attractors` (one parameter
 value) and `global_continuation` (many, in one queue): it builds the segment's plan,
-the section grid and the registry from the settings, runs the queue, and measures
-lambda_1 of the attractors that the settings ask for. What it returns, a `SearchRun`,
+the section grid and the registry from the settings, runs the queue, takes each
+non-periodic attractor's points from its first member (`representative_points.py`),
+and measures lambda_1 of the attractors that the settings ask for. What it returns, a `SearchRun`,
 holds everything the results are read from.
 """
 
@@ -18,6 +19,7 @@ from .attractor_lyapunov import lambda_1_of
 from .attractor_settings import AttractorSettings
 from .queue_step import QueuePlan
 from .registry import Registry
+from .representative_points import settle_points
 from .section_cells import SectionCells
 from .work_queue import Members, QueueResult, run_queue
 
@@ -125,13 +127,21 @@ def search(members: Members, settings: AttractorSettings, *, desc: str = "attrac
     progress = Progress(members.count, desc, settings.quiet)
     start = time.perf_counter()
     try:
-        queue = run_queue(members, plan, numbers, registry, batch=settings.batch, progress=progress)
+        queue = run_queue(
+            members,
+            plan,
+            numbers,
+            registry,
+            batch=settings.batch,
+            progress=progress,
+            witnesses=settings.witnesses,
+        )
     finally:
         progress.close()
-    roots = [i for i in range(len(registry.found)) if registry.root(i) == i]
+    settle_points(members, registry, queue, settings)
     wanted = [
         i
-        for i in roots
+        for i in registry.live_roots()
         if settings.lyapunov or (settings.lyapunov is None and registry.found[i].kind != "periodic")
     ]
     lambdas = lambda_1_of(members, registry, wanted, settings) if wanted else {}

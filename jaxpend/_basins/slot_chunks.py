@@ -21,7 +21,7 @@ import jax
 import numpy as np
 
 from .._core.defaults import LANES
-from .queue_step import empty_carry, forget_cells_jit, refill_jit, segment_jit
+from .queue_step import empty_carry, forget_cells_jit, forget_homes_jit, refill_jit, segment_jit
 
 __all__ = ["SlotChunks", "chunk_size"]
 
@@ -92,16 +92,19 @@ class SlotChunks:
         self.models = [None] * count
         self.active = flags
 
-    def refill(self, mask, y0, group, active) -> None:
-        """Slots `mask` (size,) emptied and given the members of initial states `y0`
-        (n, size) and `group` (size,); `active` (size,) every slot's new flag. Chunks
-        where nothing changes are left as they are."""
+    def refill(self, mask, y0, group, active, limit, may_locate) -> None:
+        """Slots `mask` (size,) emptied and given the members of states `y0` (n, size),
+        `group`, `limit` and `may_locate` (size,); `active` (size,) every slot's new
+        flag. Chunks where nothing changes are left as they are."""
         mask, y0 = self._pad(mask, False), self._pad(y0, 0)
         group, active = self._pad(group, 0), self._pad(active, False)
+        limit, may_locate = self._pad(limit, 0), self._pad(may_locate, False)
         for i, part in enumerate(self._parts()):
             if not mask[part].any() and np.array_equal(active[part], self.active[part]):
                 continue
-            placed = self.put((mask[part], y0[:, part], group[part], active[part]))
+            placed = self.put(
+                (mask[part], y0[:, part], group[part], active[part], limit[part], may_locate[part])
+            )
             self.carries[i] = refill_jit(self.plan, self.carries[i], *placed)
             if mask[part].any():
                 self.models[i] = None
@@ -145,3 +148,6 @@ class SlotChunks:
 
     def forget_cells(self) -> None:
         self.carries = [forget_cells_jit(self.plan, carry) for carry in self.carries]
+
+    def forget_homes(self) -> None:
+        self.carries = [forget_homes_jit(self.plan, carry) for carry in self.carries]

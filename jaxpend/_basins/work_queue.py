@@ -29,6 +29,10 @@ the slots busy with useful work:
   ones are gathered into a batch 4 times smaller, so that the tail of slow members does
   not keep a whole batch running.
 
+Members resumed from a state (the witnesses of a non-periodic attractor, the members of
+a chaotic transient: `witnesses.py`) take free slots before the queue's next members;
+when more of them wait than a tail's batch holds, it grows again (up to the full one).
+
 Independence: stopping or replacing a member changes nothing in another's arithmetic.
 Every operation of a segment is elementwise over the batch, each device's share of the
 batch is a multiple of 8 members (no scalar remainder loop, `_core.defaults.LANES`),
@@ -59,6 +63,8 @@ from .queue_step import (
 from .registry import Registry
 from .section_cells import cells_of_bits
 from .slot_chunks import SlotChunks, chunk_size
+from .waiting_members import WaitingMembers
+from .witnesses import Witnesses
 
 __all__ = ["Members", "QueueResult", "run_queue", "default_batch"]
 
@@ -161,7 +167,7 @@ def _put(tree, batch):
 class _Queue:
     """The host's side of one run (module docstring)."""
 
-    def __init__(self, members, plan, numbers, registry, batch, devices, progress):
+    def __init__(self, members, plan, numbers, registry, batch, devices, progress, witnesses):
         self.members, self.registry, self.progress = members, registry, progress
         mesh = jax.sharding.Mesh(np.asarray(devices), ("batch",))
         self.plan = dataclasses.replace(plan, mesh=mesh)
@@ -170,15 +176,15 @@ class _Queue:
         self.quantum = LANES * len(devices)
         self.numbers = dict(numbers)
         self.box_given = dict(self.numbers.pop("given", None) or {})
+        self.max_periods = int(self.numbers.pop("max_periods"))
         self.horizon = float(numbers["horizon"])
         n = members.count
+        self.witnesses = Witnesses(witnesses, n, plan.n, self.dtype, self.max_periods)
         self.code = np.full(n, RUNNING, np.int8)
         self.attractor = np.full(n, -1, np.int32)
         self.age = np.zeros(n, np.int32)
-        self.taken = np.zeros(members.groups, np.int64)  # states admitted, per group
-        self.turn = 0  # the group the round-robin starts at
+        self.waiting_members = WaitingMembers(members.groups, members.states.shape[0])
         self.finished = 0  # members done so far
-        self.returned = np.zeros(0, np.int64)  # members sent back to the queue (pilot)
         self.segments = 0
         self.slot_periods = 0
         chunk = chunk_size(batch, self.quantum, (_PILOT, _PILOT_FROM), (_COMPACT, _COMPACT_FROM))
@@ -197,10 +203,13 @@ class _Queue:
             self.chunks.empty(size)
             self.member = np.full(size, -1, np.int64)
             self.start = np.zeros(size, np.int64)
+            self.base = np.zeros(size, np.int64)  # periods run before the slot took it
+            self.may_locate = np.ones(size, bool)
         else:
             index = np.concatenate([keep, np.full(size - len(keep), keep[0])])
             self.member = np.where(np.arange(size) < len(keep), self.member[index], -1)
-            self.start = self.start[index]
+            self.start, self.base = self.start[index], self.base[index]
+            self.may_locate = self.may_locate[index]
             self.chunks.gather(index, self.member >= 0)
         self.size = size
         self.group = np.zeros(size, np.int32)
@@ -208,79 +217,40 @@ class _Queue:
         self.group[busy] = self.member[busy] % self.members.groups
 
     def fill(self, free: np.ndarray) -> None:
-        """Put the next members of the queue into the slots `free` (bool per slot)."""
-        new = self.admit(int(free.sum()))
-        slots = np.flatnonzero(free)[: len(new)]
+        """Put the next members into the slots `free` (bool per slot): members resumed
+        from a state first (`witnesses.py`), then the queue's."""
+        count = int(free.sum())
+        resumed, states, ages, may_locate = self.witnesses.resumed.take(count)
+        busy = self.member[self.member >= 0]
+        new = self.waiting_members.take(count - len(resumed), busy, self.size)
+        slots = np.flatnonzero(free)[: len(resumed) + len(new)]
         mask = np.zeros(self.size, bool)
         mask[slots] = True
         self.member[free] = -1
-        self.member[slots] = new
+        self.member[slots] = np.concatenate([resumed, new])
         self.start[slots] = self.segments
+        self.base[slots] = np.concatenate([ages, np.zeros(len(new), np.int64)])
+        self.may_locate[slots] = np.concatenate([may_locate, np.ones(len(new), bool)])
         y0 = np.zeros((self.plan.n, self.size), self.dtype)
         groups = self.members.groups
-        y0[:, slots] = self.members.states[new // groups].T
-        self.group[slots] = new % groups
-        self.chunks.refill(mask, y0, self.group.astype(np.int32), self.member >= 0)
-
-    def admit(self, free: int) -> np.ndarray:
-        """The next `free` members (or fewer, at the end), round-robin over the groups.
-
-        A group holds at most `cap` slots (twice its share of the batch) while others
-        have members waiting: a parameter value whose first members search for a
-        chaotic attractor (hundreds of periods) would otherwise fill the batch with its
-        own members, all searching, before the first has located it."""
-        groups, states = self.members.groups, self.members.states.shape[0]
-        # Members sent back by the pilot first: their attractors are known by now.
-        again, self.returned = self.returned[:free], self.returned[free:]
-        free -= len(again)
-        waiting = states - self.taken
-        if free <= 0 or not waiting.any():
-            return np.sort(again)
-        busy = self.member[self.member >= 0]
-        in_flight = np.bincount(busy % groups, minlength=groups)
-        cap = max(2 * -(-self.size // groups), LANES)  # slots one group may hold
-        allowed = np.minimum(waiting, np.maximum(cap - in_flight, 0))
-        take = self._round_robin(allowed, free)
-        if take.sum() < free:
-            take += self._round_robin(waiting - take, free - int(take.sum()))
-        rows, cols = [], []
-        for g in np.flatnonzero(take):
-            rows.append(np.arange(self.taken[g], self.taken[g] + take[g]))
-            cols.append(np.full(take[g], g))
-        self.taken += take
-        self.turn = (self.turn + 1) % groups
-        order = np.concatenate(rows) * groups + np.concatenate(cols)
-        return np.sort(np.concatenate([again, order]))
-
-    def _round_robin(self, allowed: np.ndarray, count: int) -> np.ndarray:
-        """How many of `count` members each group gives, one per group in turn from
-        `self.turn`, none beyond `allowed`."""
-        take = np.zeros_like(allowed)
-        if count <= 0 or allowed.sum() == 0:
-            return take
-        if allowed.sum() <= count:
-            return allowed.copy()
-        # Full rounds first (every group still allowed gives one), then the last,
-        # partial round from `self.turn` on.
-        remaining = count
-        while remaining:
-            live = np.flatnonzero(allowed - take > 0)
-            if remaining >= len(live):
-                level = min(remaining // len(live), int((allowed - take)[live].min()))
-                take[live] += level
-                remaining -= level * len(live)
-                continue
-            start = np.searchsorted(live, self.turn)
-            live = np.roll(live, -start)[:remaining]
-            take[live] += 1
-            remaining = 0
-        return take
+        y0[:, slots] = np.concatenate([states, self.members.states[new // groups]]).T
+        self.group[slots] = self.member[slots] % groups
+        limit = (self.max_periods - self.base).astype(np.int32)
+        self.chunks.refill(
+            mask, y0, self.group.astype(np.int32), self.member >= 0, limit, self.may_locate
+        )
 
     def write_tables(self) -> None:
         # Every slot may read any entry of its group: the tables are whole on every
         # device (sharded along their last axis, each segment would gather them).
+        before = self.registry.entry_ids()[1]
         arrays = self.registry.tables(self.dtype)
         self.tables = jax.device_put(Tables(**arrays), self.replicated)
+        # A slot's streak in a non-periodic entry counts for the attractor at that
+        # index: where entries were joined or dropped (not only appended), it restarts.
+        after = self.registry.entry_ids()[1]
+        if any(new[: len(old)] != old for old, new in zip(before, after)):
+            self.chunks.forget_homes()
 
     def round(self) -> None:
         """One segment of every slot, then the host's reading of it."""
@@ -299,7 +269,8 @@ class _Queue:
         slots = np.flatnonzero(done)
         members = self.member[slots]
         self.code[members] = code[slots]
-        self.age[members] = (self.segments - self.start[slots]) * self.plan.segment
+        ran = (self.segments - self.start[slots]) * self.plan.segment
+        self.age[members] = self.base[slots] + ran
         codes = code[slots]
         entry = report["entry"][slots]
         if (codes == NEW_PERIODIC).any():
@@ -324,9 +295,14 @@ class _Queue:
                 self.attractor[member] = self._periodic(report, slot, g, read)
             else:
                 self.attractor[member] = self._aperiodic(slot, g, read)
-        self.progress.finished(len(slots))
-        self.finished += len(slots)
-        self.fill(done)
+
+        def states_of(mask):
+            return self.chunks.field("y", self.size)[:, slots[mask]].T
+
+        finished = self.witnesses.settle(self, members, codes, states_of)
+        self.progress.finished(finished)
+        self.finished += finished
+        self.fill(done | (self.member < 0))
 
     def _periodic(self, report, slot, group, read) -> int:
         period = int(report["period"][slot])
@@ -374,8 +350,9 @@ class _Queue:
         )
         self.chunks.forget_cells()
 
-    def waiting(self) -> bool:
-        return bool(self.taken.sum() < self.members.count or len(self.returned))
+    def waiting(self) -> int:
+        """Members not yet in a slot (none: 0)."""
+        return len(self.waiting_members) + len(self.witnesses.resumed)
 
     def pilot(self) -> None:
         """Keep 1/16 of the busy members (the first), send the others back to the queue
@@ -383,7 +360,16 @@ class _Queue:
         busy = np.flatnonzero(self.member >= 0)
         size = _round_up(self.size // _PILOT, self.quantum)
         keep, back = busy[:size], busy[size:]
-        self.returned = np.sort(np.concatenate([self.member[back], self.returned]))
+        # Members resumed from a state (witnesses) go on from where they are.
+        going_on = back[(self.base[back] > 0) | ~self.may_locate[back]]
+        if len(going_on):
+            states = self.chunks.field("y", self.size)[:, going_on].T
+            ran = (self.segments - self.start[going_on]) * self.plan.segment
+            self.witnesses.resumed.push(
+                self.member[going_on], states, self.base[going_on] + ran, self.may_locate[going_on]
+            )
+        back = np.setdiff1d(back, going_on)
+        self.waiting_members.send_back(self.member[back])
         self.resize(size, keep)
         self.pilot_from = self.finished
 
@@ -421,6 +407,13 @@ class _Queue:
                 self.resize(full, np.flatnonzero(self.member >= 0))
                 self.fill(self.member < 0)
                 piloting = False
+            elif not piloting and self.size < full and len(self.witnesses.resumed) > 0:
+                # Members of a chaotic transient resume (`witnesses.py`), more than a
+                # tail's batch holds: a batch as large as they need, at most the full.
+                size = min(full, _round_up(self.busy() + len(self.witnesses.resumed), self.quantum))
+                if size > self.size:
+                    self.resize(size, np.flatnonzero(self.member >= 0))
+                    self.fill(self.member < 0)
             busy = self.busy()
             drained = 0 if self.waiting() else drained + 1
             # A short tail (members admitted last, settling within a few segments) ends
@@ -444,6 +437,7 @@ def run_queue(
     *,
     batch: int | None = None,
     progress=None,
+    witnesses: int = 8,
 ) -> QueueResult:
     """Every member through the queue (module docstring).
 
@@ -451,7 +445,8 @@ def run_queue(
     `max_periods`, `lower`, `upper`, numpy scalars and arrays in the working precision).
     `batch`: slots (default `default_batch`: 4096 per CPU device, 65536 per GPU), rounded
     up to a multiple of 8 x the local device count. `progress`: an object with
-    `finished(n)` (members done), or None.
+    `finished(n)` (members done), or None. `witnesses`: members per non-periodic
+    attractor that run on to `max_periods` to confirm it (`witnesses.py`).
     """
     devices = jax.local_devices()
     quantum = LANES * len(devices)
@@ -460,7 +455,7 @@ def run_queue(
     size = _round_up(min(size, _round_up(members.count, quantum)), quantum)
     if progress is None:
         progress = _Silent()
-    queue = _Queue(members, plan, numbers, registry, size, devices, progress)
+    queue = _Queue(members, plan, numbers, registry, size, devices, progress, witnesses)
     return queue.run()
 
 

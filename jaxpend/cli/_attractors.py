@@ -38,6 +38,7 @@ _SETTINGS_FLAGS = (
     "recurrences",
     "locate",
     "chaotic_hits",
+    "witnesses",
     "horizon",
     "batch",
     "lyapunov_periods",
