@@ -16,7 +16,6 @@ import pytest
 
 import jaxpend
 from jaxpend._basins.queue_step import (
-    HOME_APERIODIC,
     HOME_PERIODIC,
     RUNNING,
     UNSETTLED,
@@ -78,17 +77,10 @@ def _tables(points=None):
     )
 
 
-def _refill(carry, mask, y0, active, *, limit=10**6, may_locate=True):
+def _refill(carry, mask, y0, active):
     size = len(mask)
     return refill_jit(
-        PLAN,
-        carry,
-        mask,
-        y0,
-        np.zeros(size, np.int32),
-        active,
-        np.full(size, limit, np.int32),
-        np.full(size, may_locate),
+        PLAN, carry, mask, y0, np.zeros(size, np.int32), active, np.full(size, 10**6, np.int32)
     )
 
 
@@ -158,51 +150,28 @@ def test_a_resumed_member_goes_on_as_if_it_had_never_stopped():
     np.testing.assert_array_equal(np.asarray(carry.history[:, :, 6]), straight[-1])
 
 
-def _witness_run(tables, segments, limit):
-    """Codes per segment, and the final carry, of 8 copies of a chaotic member (A =
-    1.5): the even slots may locate, the odd ones are witnesses."""
+def test_a_member_stops_unsettled_at_its_own_limit():
+    """Each slot's limit (what `max_periods` leaves a resumed member) ends it."""
     model = jaxpend.DampedDrivenPendulum(A=1.5)
-    size, every = 8, np.ones(8, bool)
-    y0 = np.repeat(np.array([[0.3], [-0.7]]), size, 1)
-    flags = np.arange(size) % 2 == 0
+    every = np.ones(8, bool)
+    y0 = np.repeat(np.array([[0.3], [-0.7]]), 8, 1)
     carry = refill_jit(
         PLAN,
-        empty_carry(PLAN, size, np.float64),
+        empty_carry(PLAN, 8, np.float64),
         every,
         y0,
-        np.zeros(size, np.int32),
+        np.zeros(8, np.int32),
         every,
-        np.full(size, limit, np.int32),
-        flags,
+        np.where(np.arange(8) < 4, 8, 16).astype(np.int32),
     )
     codes = []
-    for _ in range(segments):
-        carry, report = segment_jit(PLAN, model, carry, tables, NUMBERS)
+    for _ in range(4):
+        carry, report = segment_jit(PLAN, model, carry, _tables(), NUMBERS)
         codes.append(np.asarray(report["code"]))
-    return np.asarray(codes), carry, flags
-
-
-def test_a_witness_never_starts_the_recurrence_test():
-    codes, carry, flags = _witness_run(_tables(), 80, 10**6)  # locators start at 77
-    locating = np.asarray(carry.locating)
-    assert (locating[flags] >= 0).all() and (locating[~flags] == -1).all()
-    assert (codes[:, ~flags] == RUNNING).all()
-    y = np.asarray(carry.y)
-    np.testing.assert_array_equal(y[:, flags], y[:, ~flags])  # the flag changes no arithmetic
-
-
-def test_a_witness_does_not_go_home_on_a_chaotic_set_and_stops_at_its_limit():
-    # Every cell is the known non-periodic set's: a member that may locate goes home
-    # after chaotic_hits = 8 samples (2 segments); a witness runs to its limit.
-    tables = _tables()
-    everywhere = Tables(
-        points=tables.points,
-        period_bound=tables.period_bound,
-        cells=np.full_like(tables.cells, 0xFFFFFFFF),
-    )
-    codes, _, flags = _witness_run(everywhere, 6, 24)
-    assert (codes[:1, flags] == RUNNING).all() and (codes[1:, flags] == HOME_APERIODIC).all()
-    assert (codes[:5, ~flags] == RUNNING).all() and (codes[5, ~flags] == UNSETTLED).all()
+    codes = np.asarray(codes)  # (segments of 4 periods, slots)
+    assert (codes[0] == RUNNING).all()
+    assert (codes[1:, :4] == UNSETTLED).all() and (codes[1, 4:] == RUNNING).all()
+    assert (codes[3:, 4:] == UNSETTLED).all()
 
 
 def test_home_needs_consecutive_samples_near_a_known_cycle():

@@ -21,10 +21,6 @@ says for each slot one of `CODES`:
 - `unsettled`: none of these by its `limit` (the periods left of `max_periods`);
 - `running`: none yet.
 
-A slot whose `may_locate` is false (a witness of a non-periodic attractor,
-`witnesses.py`) neither starts the recurrence test nor goes home on a non-periodic set:
-it runs until it reaches a periodic attractor, diverges or comes to its limit.
-
 Everything is elementwise over the batch (the tables are gathered by each slot's
 group), so slots are independent and a batch sharded over devices needs no
 communication. The host (`work_queue.py`) reads the verdicts, registers new
@@ -144,7 +140,6 @@ class QueueCarry(eqx.Module):
     group: jax.Array  # (B,) int32 the slot's parameter value
     active: jax.Array  # (B,) bool whether the slot holds a member
     limit: jax.Array  # (B,) int32 the age at which the member is unsettled
-    may_locate: jax.Array  # (B,) bool recurrence test and non-periodic homes allowed
 
 
 class Tables(eqx.Module):
@@ -199,7 +194,6 @@ def empty_carry(plan: QueuePlan, size: int, dtype) -> QueueCarry:
         group=np.zeros(size, np.int32),
         active=np.zeros(size, bool),
         limit=np.zeros(size, np.int32),
-        may_locate=np.zeros(size, bool),
     )
 
 
@@ -255,13 +249,13 @@ def _segment(plan: QueuePlan, model, carry: QueueCarry, tables: Tables, numbers:
         seen = set_bit(seen, cell, jnp.ones_like(streak, bool))
         searching = locating < 0
         located = set_bit(located, cell, ~searching)
-        start = (streak >= recurrences) & carry.may_locate
-        locating = jnp.where(searching, jnp.where(start, 0, -1), jnp.minimum(locating + 1, locate))
+        locating = jnp.where(
+            searching, jnp.where(streak >= recurrences, 0, -1), jnp.minimum(locating + 1, locate)
+        )
         # Home in a known non-periodic attractor: the first entry holding this cell.
         entry = jnp.full((size,), -1, jnp.int32)
         for a in range(plan.aperiodic_entries - 1, -1, -1):
             entry = jnp.where(has_bit(sets[a], cell), a, entry)
-        entry = jnp.where(carry.may_locate, entry, -1)
         home_streak = jnp.where(entry >= 0, jnp.where(entry == home, home_streak + 1, 1), 0).astype(
             jnp.int32
         )
@@ -326,17 +320,15 @@ def _segment(plan: QueuePlan, model, carry: QueueCarry, tables: Tables, numbers:
         group=carry.group,
         active=carry.active,
         limit=carry.limit,
-        may_locate=carry.may_locate,
     )
     report = {"code": code, "entry": entry, "period": found, "winding": winding, "point": point}
     return _pinned(plan, carry), _pinned(plan, report)
 
 
-def _refill(
-    plan: QueuePlan, carry: QueueCarry, mask, y0, group, active, limit, may_locate
-) -> QueueCarry:
-    """Slots `mask` (B,) emptied and given the members of state `y0` (n, B), `group`,
-    `limit` and `may_locate` (B,); `active` (B,) is every slot's new flag."""
+def _refill(plan: QueuePlan, carry: QueueCarry, mask, y0, group, active, limit) -> QueueCarry:
+    """Slots `mask` (B,) emptied and given the members of state `y0` (n, B), `group`
+    and `limit` (B,): the age at which each is unsettled; `active` (B,) is every slot's
+    new flag."""
     y0 = wrap_angles(jnp.asarray(y0, carry.y.dtype), plan.angles)[0]
 
     def reset(old, new):
@@ -358,7 +350,6 @@ def _refill(
             group=reset(carry.group, group),
             active=active,
             limit=reset(carry.limit, limit),
-            may_locate=reset(carry.may_locate, may_locate),
         ),
     )
 

@@ -36,7 +36,7 @@ import numpy as np
 
 from .section_cells import SectionCells, dilate
 
-__all__ = ["Found", "Registry"]
+__all__ = ["Found", "Registry", "max_distance"]
 
 # Section points kept per non-periodic attractor (from the members that located it).
 MAX_POINTS = 512
@@ -66,7 +66,7 @@ class Found:
     cells: np.ndarray
 
 
-def _distance(a: np.ndarray, b: np.ndarray, angles) -> np.ndarray:
+def max_distance(a: np.ndarray, b: np.ndarray, angles) -> np.ndarray:
     """Max-norm distance between points a (..., n) and b (n,), angles modulo 2 pi."""
     d = np.asarray(a, float) - np.asarray(b, float)
     for c in angles:
@@ -144,7 +144,7 @@ class Registry:
             if (
                 found.period == period
                 and found.winding == winding
-                and _distance(found.point, point, self.angles) <= self.match_tol
+                and max_distance(found.point, point, self.angles) <= self.match_tol
             ):
                 return i
         samples = np.asarray(cycle(), float).reshape(period, -1)

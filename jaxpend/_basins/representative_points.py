@@ -12,33 +12,30 @@ follow from those samples. Those points are what results report, what lambda_1 s
 from and what `global_continuation` matches attractors by, so all three are the same
 bits on one device or two, for any batch.
 
-The cost is one stroboscopic pass of one member per non-periodic attractor, for
-`max_periods` + `MAX_POINTS` periods, all attractors of a run in one batch.
+The cost is one member per non-periodic attractor for `max_periods` + `MAX_POINTS`
+periods, all attractors of a run in one pass (`long_runs.py`).
 """
 
 import numpy as np
 
+from .long_runs import long_samples
 from .queue_step import HOME_APERIODIC, NEW_APERIODIC
 from .registry import MAX_POINTS
 
 __all__ = ["settle_points"]
 
 
-def settle_points(members, registry, queue, settings) -> None:
+def settle_points(members, registry, queue, plan, max_periods: int) -> None:
     """Replace the points, first point, rotation and cells of every live non-periodic
     attractor of `registry` by those of its first member's samples (module docstring).
-    `queue`: the run's `QueueResult`."""
-    from .._analysis.section import stroboscope
-    from .._integration.stepping import DEFAULT_SOLVER
-
+    `queue`: the run's `QueueResult`; `plan` its `QueuePlan`; `max_periods` the
+    queue's (rounded up to whole segments)."""
     ids = [i for i in registry.live_roots() if registry.found[i].kind == "aperiodic"]
-    if not ids:
-        return
     roots = np.asarray([registry.root(i) for i in range(len(registry.found))], np.int64)
     stopped = np.flatnonzero(
         np.isin(queue.code, (HOME_APERIODIC, NEW_APERIODIC)) & (queue.attractor >= 0)
     )
-    owner = roots[queue.attractor[stopped]]
+    owner = roots[queue.attractor[stopped]] if len(stopped) else stopped
     first = {i: int(stopped[owner == i].min()) for i in ids if (owner == i).any()}
     if not first:
         return
@@ -46,20 +43,10 @@ def settle_points(members, registry, queue, settings) -> None:
     chosen = np.asarray([first[i] for i in ids], np.int64)
     groups = chosen % members.groups
     states = members.states[chosen // members.groups]
-    section = stroboscope(
-        members.model(groups),
-        np.asarray(states, float).T,
-        transient=settings.max_periods,
-        samples=MAX_POINTS,
-        solver=DEFAULT_SOLVER if settings.solver is None else settings.solver,
-        steps_per_period=settings.steps_per_period,
-        precision=settings.precision,
-    )
-    ys = np.asarray(section.ys, float)  # (attractors, samples, n)
-    turns = np.asarray(section.turns)
+    ys, turns = long_samples(members, states, groups, plan, max_periods + MAX_POINTS)
     for k, i in enumerate(ids):
         found = registry.found[i]
-        found.points = ys[k]
-        found.point = ys[k, 0]
-        found.rotation = float(np.mean(turns[k])) if turns.shape[-1] else 0.0
-        found.cells = np.unique(registry.cells.index_np(ys[k]))
+        found.points = ys[k, max_periods : max_periods + MAX_POINTS]
+        found.point = found.points[0]
+        found.rotation = float(np.mean(turns[k, max_periods:]))
+        found.cells = np.unique(registry.cells.index_np(found.points))

@@ -138,7 +138,7 @@ def search(members: Members, settings: AttractorSettings, *, desc: str = "attrac
         )
     finally:
         progress.close()
-    settle_points(members, registry, queue, settings)
+    settle_points(members, registry, queue, plan, int(numbers["max_periods"]))
     wanted = [
         i
         for i in registry.live_roots()

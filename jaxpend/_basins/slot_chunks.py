@@ -92,19 +92,17 @@ class SlotChunks:
         self.models = [None] * count
         self.active = flags
 
-    def refill(self, mask, y0, group, active, limit, may_locate) -> None:
+    def refill(self, mask, y0, group, active, limit) -> None:
         """Slots `mask` (size,) emptied and given the members of states `y0` (n, size),
-        `group`, `limit` and `may_locate` (size,); `active` (size,) every slot's new
-        flag. Chunks where nothing changes are left as they are."""
+        `group` and `limit` (size,); `active` (size,) every slot's new flag. Chunks
+        where nothing changes are left as they are."""
         mask, y0 = self._pad(mask, False), self._pad(y0, 0)
         group, active = self._pad(group, 0), self._pad(active, False)
-        limit, may_locate = self._pad(limit, 0), self._pad(may_locate, False)
+        limit = self._pad(limit, 0)
         for i, part in enumerate(self._parts()):
             if not mask[part].any() and np.array_equal(active[part], self.active[part]):
                 continue
-            placed = self.put(
-                (mask[part], y0[:, part], group[part], active[part], limit[part], may_locate[part])
-            )
+            placed = self.put((mask[part], y0[:, part], group[part], active[part], limit[part]))
             self.carries[i] = refill_jit(self.plan, self.carries[i], *placed)
             if mask[part].any():
                 self.models[i] = None

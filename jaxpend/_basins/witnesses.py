@@ -9,17 +9,17 @@ which members, and how many, would depend on the schedule (which member located 
 first, in which batch). So:
 
 - **Witnesses.** The first `count` members (`AttractorSettings.witnesses`, 8) whose
-  located sets register or join a non-periodic attractor do not stop: each runs on from
-  where it is, with neither the recurrence test nor a non-periodic home, to
-  `max_periods` (its `limit`). A witness that gets there off every periodic attractor
-  confirms the attractor and keeps its label.
-- **A witness that leaves** (it reaches a periodic attractor, settles on a cycle, or
-  diverges) shows the set to be a chaotic transient: an orbit on an attractor never
-  leaves it. The registry drops the attractor (`Registry.drop`: out of the tables, its
-  cells the group's transient zone), and every member that had stopped on it resumes
-  from the state it stopped in, with the periods it has left, and ends as its own
-  trajectory decides: on a periodic attractor, on another non-periodic one, or
-  unsettled at `max_periods`. The witness itself is labelled where it went.
+  located sets register or join a non-periodic attractor do not stop there: once the
+  queue has nothing else to run, they run on from where they are to `max_periods`, all
+  in one pass (`long_runs.py`). A witness that ends off every periodic attractor (not
+  within `home_tol` of a known cycle for its last `consecutive` samples, not settled on
+  a cycle by the queue's own test, not diverged) confirms the attractor.
+- **A witness that left** shows the set to be a chaotic transient: an orbit on an
+  attractor never leaves it. The registry drops the attractor (`Registry.drop`: out of
+  the tables, its cells the group's transient zone), the witness is labelled where it
+  went, and every member that had stopped on the transient resumes from the state it
+  stopped in, with the periods it has left, to end as its own trajectory decides: on a
+  periodic attractor, on another non-periodic one, or unsettled at `max_periods`.
 - **In the transient zone** no non-periodic set is registered again: a member whose
   located set touches the zone resumes (recurrence test and all) and runs on.
 
@@ -27,17 +27,19 @@ Resuming is exact: a segment's arithmetic depends on the state alone (the phase 
 periodic, `advance_one_period`), so a resumed member's trajectory is the one it would
 have followed without stopping; only its tests start again (history, cells).
 
-What it costs: `count` members per non-periodic attractor run to `max_periods`, in the
-tail of the queue (a small batch), and a chaotic transient costs what its members need.
-What it cannot do: a transient whose witnesses all outlive `max_periods` (a mean
-lifetime of the order of `max_periods` / ln(count) or more) stays an attractor: raise
-`max_periods` to look further. A genuine chaotic attractor whose cells (32 per
+What it costs: `count` members per non-periodic attractor for up to `max_periods`
+periods, in one batched pass at the end of the queue, and a chaotic transient what its
+members need. What it cannot do: a transient whose witnesses all outlive `max_periods`
+(a mean lifetime of the order of `max_periods` / ln(count) or more) stays an attractor:
+raise `max_periods` to look further. A genuine chaotic attractor whose cells (32 per
 component by default) touch those of a transient zone of its parameter value is not
 registered: refine `cells`.
 """
 
+import jax
 import numpy as np
 
+from .long_runs import long_samples
 from .queue_step import (
     DIVERGED,
     HOME_APERIODIC,
@@ -47,40 +49,42 @@ from .queue_step import (
     RUNNING,
     UNSETTLED,
 )
+from .registry import MAX_POINTS, max_distance
+from .settled import cycle_point, settled_period
 
 __all__ = ["Witnesses", "Resumed"]
 
-# A witness that ends thus has left its attractor.
-_LEFT = (HOME_PERIODIC, NEW_PERIODIC, DIVERGED)
+_settled = jax.jit(settled_period, static_argnums=(3, 4, 5))
+_cycle_point = jax.jit(cycle_point)
 
 
 class Resumed:
     """Members waiting to continue from a state: `member`, `state` (n,), `age` (periods
-    run so far), `may_locate` (False for a witness)."""
+    run so far)."""
 
     def __init__(self, n: int, dtype):
         self.n, self.dtype = n, dtype
         self.member = np.zeros(0, np.int64)
         self.state = np.zeros((0, n), dtype)
         self.age = np.zeros(0, np.int64)
-        self.may_locate = np.zeros(0, bool)
 
     def __len__(self) -> int:
         return len(self.member)
 
-    def push(self, member, state, age, may_locate) -> None:
+    def push(self, member, state, age) -> None:
         member = np.atleast_1d(np.asarray(member, np.int64))
         self.member = np.concatenate([self.member, member])
         self.state = np.concatenate([self.state, np.asarray(state, self.dtype).reshape(-1, self.n)])
         self.age = np.concatenate([self.age, np.broadcast_to(age, member.shape)])
-        flags = np.broadcast_to(np.asarray(may_locate, bool), member.shape)
-        self.may_locate = np.concatenate([self.may_locate, flags])
 
     def take(self, count: int):
-        """The first `count` waiting members: (member, state (k, n), age, may_locate)."""
-        out = (self.member[:count], self.state[:count], self.age[:count], self.may_locate[:count])
-        self.member, self.state = self.member[count:], self.state[count:]
-        self.age, self.may_locate = self.age[count:], self.may_locate[count:]
+        """The first `count` waiting members: (member, state (k, n), age)."""
+        out = (self.member[:count], self.state[:count], self.age[:count])
+        self.member, self.state, self.age = (
+            self.member[count:],
+            self.state[count:],
+            self.age[count:],
+        )
         return out
 
 
@@ -90,7 +94,7 @@ class Witnesses:
 
     def __init__(self, count: int, members: int, n: int, dtype, max_periods: int):
         self.count, self.max_periods = count, max_periods
-        self.of: dict[int, int] = {}  # running witness -> the attractor it was launched for
+        self.pending: dict[int, int] = {}  # witness -> the attractor it was launched for
         self.launched: dict[int, int] = {}  # attractor id (at launch) -> witnesses
         self.states = np.full((members, n), np.nan, dtype)
         self.resumed = Resumed(n, dtype)
@@ -101,68 +105,143 @@ class Witnesses:
 
     def settle(self, queue, members, codes, states_of) -> int:
         """After a round: `members` stopped with `codes`; `states_of(mask)` reads the
-        states (k, n) the members `members[mask]` stopped in. Launches witnesses,
-        resumes members of the transient zone, resolves finished witnesses (dropping
-        what they left and resuming its members). Returns the change in the count of
-        finished members: len(members) less those resumed."""
-        registry = queue.registry
+        states (k, n) the members `members[mask]` stopped in. Keeps those states,
+        launches witnesses and resumes members of the transient zone. Returns the
+        change in the count of finished members: len(members) less those that go on."""
         aperiodic = (codes == HOME_APERIODIC) | (codes == NEW_APERIODIC)
         if aperiodic.any():
             self.states[members[aperiodic]] = states_of(aperiodic)
         change = len(members)
-        witness = np.isin(members, np.fromiter(self.of, np.int64, len(self.of)))
-        for k in np.flatnonzero(witness | (codes == NEW_APERIODIC)):
+        for k in np.flatnonzero(codes == NEW_APERIODIC):
             member = int(members[k])
-            if witness[k]:
-                change += self._witness_ends(queue, member, int(codes[k]))
-                continue
             found = int(queue.attractor[member])
-            if found >= 0 and self._launched_for(registry, found) >= self.count:
-                continue
-            # In the transient zone (found -1): run on. Else: a witness.
-            if found >= 0:
-                self.of[member] = found
-                self.launched[found] = self.launched.get(found, 0) + 1
-            change -= self._resume(queue, member, self.states[member], may_locate=found < 0)
+            if found < 0:  # in the transient zone: it runs on
+                change -= self._resume(queue, member)
+            elif self._launched_for(queue.registry, found) < self.count:
+                if queue.age[member] < self.max_periods:
+                    self.pending[member] = found
+                    self.launched[found] = self.launched.get(found, 0) + 1
+                    queue.code[member] = RUNNING
+                    change -= 1
         return change
 
-    def _resume(self, queue, member, state, *, may_locate) -> int:
-        """1 if `member` waits to continue from `state`, 0 if it has no periods left
-        (then it is unsettled)."""
+    def _resume(self, queue, member) -> int:
+        """1 if `member` waits to continue from where it stopped, 0 if it has no
+        periods left (then it is unsettled)."""
+        queue.attractor[member] = -1
         age = int(queue.age[member])
         if age >= self.max_periods:
-            self.of.pop(member, None)
             queue.code[member] = UNSETTLED
-            queue.attractor[member] = -1
             return 0
         queue.code[member] = RUNNING
-        self.resumed.push(member, state, age, may_locate)
+        self.resumed.push(member, self.states[member], age)
         return 1
 
-    def _witness_ends(self, queue, member: int, code: int) -> int:
-        """A witness's end; returns the change in finished members beyond its own."""
-        registry = queue.registry
-        found = self.of.pop(member)
-        if code == UNSETTLED:
-            # It stayed off every periodic attractor for max_periods: it confirms the
-            # attractor, unless another witness has shown it to be a transient.
-            if registry.live(registry.root(found)):
-                queue.code[member] = NEW_APERIODIC
-                queue.attractor[member] = registry.root(found)
+    def resolve(self, queue) -> bool:
+        """Run the pending witnesses to `max_periods` and act on their ends (module
+        docstring); False when none was pending."""
+        if not self.pending:
+            return False
+        registry, plan = queue.registry, queue.plan
+        members = np.fromiter(self.pending, np.int64, len(self.pending))
+        found = np.asarray([self.pending[m] for m in members], np.int64)
+        self.pending = {}
+        groups = members % queue.members.groups
+        left = self.max_periods - queue.age[members]
+        ys, turns = long_samples(
+            queue.members, self.states[members], groups, plan, self.max_periods + MAX_POINTS
+        )
+        ends = self._ends(queue, ys, turns, left, groups)
+        queue.age[members] = self.max_periods
+        resumed = 0
+        for member, i, (code, attractor) in zip(members, found, ends):
+            if code is not None:  # it left: a chaotic transient
+                queue.code[member], queue.attractor[member] = code, attractor
+                resumed += self._drop(queue, int(i))
+        for member, i, (code, _) in zip(members, found, ends):
+            if code is None:
+                root = registry.root(int(i))
+                live = registry.live(root)
+                queue.code[member] = NEW_APERIODIC if live else UNSETTLED
+                queue.attractor[member] = root if live else -1
+        finished = len(members) - resumed
+        queue.finished += finished
+        queue.progress.finished(finished)
+        return True
+
+    def _ends(self, queue, ys, turns, left, groups):
+        """Per witness, (code, attractor) where it left its set (diverged, home on a
+        known cycle, or settled on a cycle of its own), else (None, -1)."""
+        registry, plan, numbers = queue.registry, queue.plan, queue.numbers
+        rows, count = plan.history, len(left)
+        n = ys.shape[-1]
+        history = np.full((rows, n, count), np.nan, ys.dtype)
+        turn_history = np.zeros((rows, count), np.int32)
+        ends = []
+        for k in range(count):
+            r = int(left[k])
+            lo = max(0, r + 1 - rows)
+            history[rows - (r + 1 - lo) :, :, k] = ys[k, lo : r + 1]
+            # The turns on reaching sample j are turns[j - 1] (sample 0: its own start).
+            got = turns[k, max(lo - 1, 0) : r]
+            turn_history[rows - len(got) :, k] = got
+        period = np.asarray(
+            _settled(
+                history,
+                np.minimum(left + 1, rows).astype(np.int32),
+                numbers["tol"],
+                plan.max_period,
+                plan.min_repeat,
+                plan.angles,
+                numbers["match_tol"],
+                True,
+            )
+        )
+        point, winding = (np.asarray(a) for a in _cycle_point(history, turn_history, period))
+        horizon = float(numbers["horizon"])
+        for k in range(count):
+            r, g = int(left[k]), int(groups[k])
+            run = ys[k, 1 : r + 1]
+            bounded = np.isfinite(run).all() and all(
+                (np.abs(run[:, c]) <= horizon).all() for c in range(n) if c not in plan.angles
+            )
+            if not bounded:
+                ends.append((DIVERGED, -1))
+                continue
+            home = self._home(registry, g, history[rows - plan.consecutive :, :, k], numbers)
+            if home >= 0:
+                ends.append((HOME_PERIODIC, home))
+            elif period[k] > 0:
+                p = int(period[k])
+                cycle = history[rows - p :, :, k]
+                i = registry.add_periodic(g, p, int(winding[k]), point[:, k], lambda c=cycle: c)
+                ends.append((NEW_PERIODIC, i))
             else:
-                queue.attractor[member] = -1
-            return 0
-        if code not in _LEFT:
-            return 0
+                ends.append((None, -1))
+        return ends
+
+    @staticmethod
+    def _home(registry, group, latest, numbers) -> int:
+        """The known periodic attractor of `group` whose cycle points the samples
+        `latest` (c, n) all lie within `home_tol` of (the queue's home test), or -1."""
+        tol = float(numbers["home_tol"])
+        for i in registry.periodic[group]:
+            cycle = registry.found[i].points
+            nearest = np.min([max_distance(latest, p, registry.angles) for p in cycle], axis=0)
+            if (nearest <= tol).all():
+                return i
+        return -1
+
+    def _drop(self, queue, found: int) -> int:
+        """Attractor `found` was a transient: dropped, and every member that stopped on
+        it resumed. Returns how many resumed."""
+        registry = queue.registry
         root = registry.drop(found)
-        # Every member that stopped on the transient resumes where it stopped.
         stopped = np.flatnonzero(
             np.isin(queue.code, (HOME_APERIODIC, NEW_APERIODIC)) & (queue.attractor >= 0)
         )
         table = np.asarray([registry.root(i) for i in range(len(registry.found))], np.int64)
-        roots = table[queue.attractor[stopped]]
         resumed = 0
-        for other in stopped[roots == root]:
-            queue.attractor[other] = -1
-            resumed += self._resume(queue, int(other), self.states[other], may_locate=True)
-        return -resumed
+        for member in stopped[table[queue.attractor[stopped]] == root]:
+            resumed += self._resume(queue, int(member))
+        return resumed

@@ -204,12 +204,10 @@ class _Queue:
             self.member = np.full(size, -1, np.int64)
             self.start = np.zeros(size, np.int64)
             self.base = np.zeros(size, np.int64)  # periods run before the slot took it
-            self.may_locate = np.ones(size, bool)
         else:
             index = np.concatenate([keep, np.full(size - len(keep), keep[0])])
             self.member = np.where(np.arange(size) < len(keep), self.member[index], -1)
             self.start, self.base = self.start[index], self.base[index]
-            self.may_locate = self.may_locate[index]
             self.chunks.gather(index, self.member >= 0)
         self.size = size
         self.group = np.zeros(size, np.int32)
@@ -220,7 +218,7 @@ class _Queue:
         """Put the next members into the slots `free` (bool per slot): members resumed
         from a state first (`witnesses.py`), then the queue's."""
         count = int(free.sum())
-        resumed, states, ages, may_locate = self.witnesses.resumed.take(count)
+        resumed, states, ages = self.witnesses.resumed.take(count)
         busy = self.member[self.member >= 0]
         new = self.waiting_members.take(count - len(resumed), busy, self.size)
         slots = np.flatnonzero(free)[: len(resumed) + len(new)]
@@ -230,15 +228,12 @@ class _Queue:
         self.member[slots] = np.concatenate([resumed, new])
         self.start[slots] = self.segments
         self.base[slots] = np.concatenate([ages, np.zeros(len(new), np.int64)])
-        self.may_locate[slots] = np.concatenate([may_locate, np.ones(len(new), bool)])
         y0 = np.zeros((self.plan.n, self.size), self.dtype)
         groups = self.members.groups
         y0[:, slots] = np.concatenate([states, self.members.states[new // groups]]).T
         self.group[slots] = self.member[slots] % groups
         limit = (self.max_periods - self.base).astype(np.int32)
-        self.chunks.refill(
-            mask, y0, self.group.astype(np.int32), self.member >= 0, limit, self.may_locate
-        )
+        self.chunks.refill(mask, y0, self.group.astype(np.int32), self.member >= 0, limit)
 
     def write_tables(self) -> None:
         # Every slot may read any entry of its group: the tables are whole on every
@@ -360,18 +355,23 @@ class _Queue:
         busy = np.flatnonzero(self.member >= 0)
         size = _round_up(self.size // _PILOT, self.quantum)
         keep, back = busy[:size], busy[size:]
-        # Members resumed from a state (witnesses) go on from where they are.
-        going_on = back[(self.base[back] > 0) | ~self.may_locate[back]]
+        # Members resumed from a state go on from where they are.
+        going_on = back[self.base[back] > 0]
         if len(going_on):
             states = self.chunks.field("y", self.size)[:, going_on].T
             ran = (self.segments - self.start[going_on]) * self.plan.segment
-            self.witnesses.resumed.push(
-                self.member[going_on], states, self.base[going_on] + ran, self.may_locate[going_on]
-            )
+            self.witnesses.resumed.push(self.member[going_on], states, self.base[going_on] + ran)
         back = np.setdiff1d(back, going_on)
         self.waiting_members.send_back(self.member[back])
         self.resize(size, keep)
         self.pilot_from = self.finished
+
+    def make_room(self, full: int) -> None:
+        """A batch that holds the busy slots and the members waiting to resume, up to
+        `full` slots (a tail's batch may be too small for them)."""
+        size = min(full, _round_up(self.busy() + len(self.witnesses.resumed), self.quantum))
+        if size > self.size:
+            self.resize(size, np.flatnonzero(self.member >= 0))
 
     def busy(self) -> int:
         return int(np.sum(self.member >= 0))
@@ -391,7 +391,15 @@ class _Queue:
             self.pilot_box()
         drained = 0  # rounds since the queue emptied
         history = []  # members finished after each round
-        while self.busy():
+        while True:
+            if not self.busy():
+                # Nothing left but the witnesses: their runs decide (`witnesses.py`),
+                # and the members of a transient they find resume.
+                if not self.witnesses.resolve(self):
+                    break
+                self.make_room(full)
+                self.fill(self.member < 0)
+                continue
             self.round()
             history.append(self.finished)
             if (
@@ -407,13 +415,9 @@ class _Queue:
                 self.resize(full, np.flatnonzero(self.member >= 0))
                 self.fill(self.member < 0)
                 piloting = False
-            elif not piloting and self.size < full and len(self.witnesses.resumed) > 0:
-                # Members of a chaotic transient resume (`witnesses.py`), more than a
-                # tail's batch holds: a batch as large as they need, at most the full.
-                size = min(full, _round_up(self.busy() + len(self.witnesses.resumed), self.quantum))
-                if size > self.size:
-                    self.resize(size, np.flatnonzero(self.member >= 0))
-                    self.fill(self.member < 0)
+            elif not piloting and len(self.witnesses.resumed) > 0:
+                self.make_room(full)
+                self.fill(self.member < 0)
             busy = self.busy()
             drained = 0 if self.waiting() else drained + 1
             # A short tail (members admitted last, settling within a few segments) ends

@@ -1,0 +1,41 @@
+"""Long runs of a few members outside the queue, in one stroboscopic pass.
+
+The witnesses of the non-periodic attractors (`witnesses.py`) and each such attractor's
+first member (`representative_points.py`) are a handful of members that need up to
+`max_periods` + `MAX_POINTS` periods each. In the queue's tail that would be hundreds
+of segments of a whole chunk of slots for them; one batched pass of `stroboscope`
+integrates them at once, with the queue's method and steps (`QueuePlan`), and keeps
+every period's sample (a few members x a few thousand periods).
+
+Both callers ask for the same number of periods, and the members are padded to a power
+of two (at least 8) with copies of the last: one compile serves every long run of a
+search. A member's samples are the same bits whatever its batch-mates (the pass's
+members are independent to the last bit, `_integration/lanes.py`).
+"""
+
+import numpy as np
+
+__all__ = ["long_samples"]
+
+
+def long_samples(members, states, groups, plan, periods: int):
+    """(ys (K, periods + 1, n), turns (K, periods)): the states after 0..`periods` drive
+    periods of the K members started from `states` (K, n) at parameter values `groups`
+    (K,) of `members` (`work_queue.Members`), angles wrapped, and the whole turns of the
+    first angle between consecutive samples. `plan`: the queue's `QueuePlan`."""
+    from .._analysis.section import stroboscope
+
+    states = np.asarray(states, float).reshape(len(groups), -1)
+    count = len(groups)
+    size = max(8, 1 << (count - 1).bit_length())
+    index = np.concatenate([np.arange(count), np.full(size - count, count - 1)])
+    section = stroboscope(
+        members.model(np.asarray(groups)[index]),
+        states[index].T,
+        transient=0,
+        samples=periods + 1,
+        solver=plan.stepper,
+        steps_per_period=plan.steps_per_period,
+        precision=plan.precision,
+    )
+    return np.asarray(section.ys)[:count], np.asarray(section.turns)[:count]
