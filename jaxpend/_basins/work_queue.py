@@ -392,14 +392,15 @@ class _Queue:
         drained = 0  # rounds since the queue emptied
         history = []  # members finished after each round
         while True:
-            if not self.busy():
-                # Nothing left but the witnesses: their runs decide (`witnesses.py`),
-                # and the members of a transient they find resume.
-                if not self.witnesses.resolve(self):
-                    break
+            if not self.waiting() and self.witnesses.pending:
+                # Every member has had a slot: the witnesses' runs decide now
+                # (`witnesses.py`), and the members of a transient they find resume
+                # beside the tail.
+                self.witnesses.resolve(self)
                 self.make_room(full)
                 self.fill(self.member < 0)
-                continue
+            if not self.busy():
+                break
             self.round()
             history.append(self.finished)
             if (
