@@ -189,6 +189,9 @@ def test_a_chaotic_transient_is_no_attractor_whatever_the_schedule():
     order = np.random.default_rng(0).permutation(200)
     other = find_attractors(duffing, y0=result.initial_states[order], **COMMON)
     np.testing.assert_array_equal(other.labels, result.labels[order])
+    # The cycle's points come from the first member: the same bits beside another mate.
+    again = find_attractors(duffing, y0=result.initial_states[[0, 5]], **COMMON)
+    np.testing.assert_array_equal(again.attractors[0].points, result.attractors[0].points)
     # After 2000 periods (beyond every member's settling) each one sits on the cycle
     # (to 1e-6, the period tolerance its point was found to).
     states = result.initial_states.T

@@ -298,4 +298,6 @@ def test_registry_warns_when_a_cycle_lies_in_a_chaotic_set():
     )
     registry.add_aperiodic(0, grid.index_np(np.array([[0.5, 0.5]])), np.zeros((1, 2)), 0.0)
     registry.add_periodic(0, 1, 0, np.array([0.51, 0.51]), lambda: [[0.51, 0.51]])
+    assert not registry.warnings  # judged once the attractors are final
+    registry.check_inside()
     assert registry.warnings and "kept apart" in registry.warnings[0]

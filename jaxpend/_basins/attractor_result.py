@@ -53,7 +53,8 @@ class Attractor:
       of the first angle per cycle (periodic; 0 otherwise); `rotation`: mean turns per
       drive period.
     - `points` (m, n): its section points: the cycle from its point of smallest first
-      component (periodic), or up to 512 samples of the members that located it;
+      component (periodic), or 512 samples of the first member labelled with it
+      (`representative_points.py`);
       `mean_point` (n,) their mean (angles: circular).
     - `count`, `fraction`, `fraction_error`: the members that reached it, their share
       and its binomial standard error.

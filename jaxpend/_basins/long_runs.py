@@ -7,15 +7,23 @@ of segments of a whole chunk of slots for them; one batched pass of `stroboscope
 integrates them at once, with the queue's method and steps (`QueuePlan`), and keeps
 every period's sample (a few members x a few thousand periods).
 
-Both callers ask for the same number of periods, and the members are padded to a power
-of two (at least 8) with copies of the last: one compile serves every long run of a
-search. A member's samples are the same bits whatever its batch-mates (the pass's
+Both callers ask for the same number of periods (`long_periods`), and the members are
+padded to a power of two (at least 8) with copies of the last: one compile serves every
+long run of a search. A member's samples are the same bits whatever its batch-mates (the pass's
 members are independent to the last bit, `_integration/lanes.py`).
 """
 
 import numpy as np
 
-__all__ = ["long_samples"]
+__all__ = ["long_samples", "long_periods"]
+
+
+def long_periods(max_periods: int, plan) -> int:
+    """The periods of every long run of a search: `max_periods`, then enough samples
+    for `MAX_POINTS` points and for the settled test's history (`plan.history`)."""
+    from .registry import MAX_POINTS
+
+    return max_periods + max(MAX_POINTS, plan.history)
 
 
 def long_samples(members, states, groups, plan, periods: int):

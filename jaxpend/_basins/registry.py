@@ -19,8 +19,9 @@ group's transient zone, where no member registers a non-periodic set again (such
 member runs on instead). Its id stays in `found`, with no member labelled by it.
 
 Periodic and non-periodic attractors are never joined by their cells; where a cycle's
-cells fall inside a non-periodic set, the registry records a warning (a periodic window
-inside a chaotic band, or a grid too coarse to tell them apart).
+cells fall inside a non-periodic set, `check_inside` (once the search is done) records
+a warning (a periodic window inside a chaotic band, or a grid too coarse to tell them
+apart).
 
 `tables()` writes the attractors of every group into the arrays the device tests
 members against (`queue_step.Tables`): each group's first `periodic_entries` periodic
@@ -162,7 +163,6 @@ class Registry:
         )
         i = self._new(found)
         self.periodic[group].append(i)
-        self._check_inside(group)
         return i
 
     def add_aperiodic(self, group, cells, points, rotation) -> int:
@@ -193,7 +193,6 @@ class Registry:
             )
             i = self._new(found)
             self.aperiodic[group].append(i)
-            self._check_inside(group)
             return i
         keep = touching[0]
         kept = self.found[keep]
@@ -207,8 +206,13 @@ class Registry:
         kept.points = np.concatenate(every)[:MAX_POINTS]
         kept.rotation = 0.5 * (kept.rotation + float(rotation))
         self.changed = True
-        self._check_inside(group)
         return keep
+
+    def check_inside(self) -> None:
+        """Warn of every live periodic attractor whose cells lie in a live non-periodic
+        one's (once the attractors are final: a dropped transient warns of nothing)."""
+        for group in range(self.groups):
+            self._check_inside(group)
 
     def _check_inside(self, group) -> None:
         for i in self.periodic[group]:

@@ -3,7 +3,7 @@
 `search(members, settings)` is the core shared by `find_attractors` (one parameter
 value) and `global_continuation` (many, in one queue): it builds the segment's plan,
 the section grid and the registry from the settings, runs the queue, takes each
-non-periodic attractor's points from its first member (`representative_points.py`),
+attractor's points from its first member (`representative_points.py`),
 and measures lambda_1 of the attractors that the settings ask for. What it returns, a `SearchRun`,
 holds everything the results are read from.
 """
@@ -138,7 +138,8 @@ def search(members: Members, settings: AttractorSettings, *, desc: str = "attrac
         )
     finally:
         progress.close()
-    settle_points(members, registry, queue, plan, int(numbers["max_periods"]))
+    settle_points(members, registry, queue, plan, numbers)
+    registry.check_inside()
     wanted = [
         i
         for i in registry.live_roots()

@@ -24,7 +24,13 @@ winding the whole turns of the first angle over the last p periods.
 import jax
 import jax.numpy as jnp
 
-__all__ = ["settled_period", "cycle_point", "history_length"]
+__all__ = [
+    "settled_period",
+    "cycle_point",
+    "history_length",
+    "settled_period_jit",
+    "cycle_point_jit",
+]
 
 
 def history_length(max_period: int, min_repeat: int) -> int:
@@ -165,3 +171,9 @@ def cycle_point(history, turns, period):
     point = jnp.where((period > 0)[None, :], point, jnp.asarray(jnp.nan, history.dtype))
     winding = jnp.sum(jnp.where(in_cycle, turns, 0), axis=0).astype(jnp.int32)
     return point, winding
+
+
+# For the host's tests of a few members' samples (`witnesses.py`,
+# `representative_points.py`): one compiled program each, shared.
+settled_period_jit = jax.jit(settled_period, static_argnums=(3, 4, 5))
+cycle_point_jit = jax.jit(cycle_point)

@@ -36,10 +36,9 @@ component by default) touch those of a transient zone of its parameter value is 
 registered: refine `cells`.
 """
 
-import jax
 import numpy as np
 
-from .long_runs import long_samples
+from .long_runs import long_periods, long_samples
 from .queue_step import (
     DIVERGED,
     HOME_APERIODIC,
@@ -49,13 +48,10 @@ from .queue_step import (
     RUNNING,
     UNSETTLED,
 )
-from .registry import MAX_POINTS, max_distance
-from .settled import cycle_point, settled_period
+from .registry import max_distance
+from .settled import cycle_point_jit, settled_period_jit
 
 __all__ = ["Witnesses", "Resumed"]
-
-_settled = jax.jit(settled_period, static_argnums=(3, 4, 5))
-_cycle_point = jax.jit(cycle_point)
 
 
 class Resumed:
@@ -148,9 +144,8 @@ class Witnesses:
         self.pending = {}
         groups = members % queue.members.groups
         left = self.max_periods - queue.age[members]
-        ys, turns = long_samples(
-            queue.members, self.states[members], groups, plan, self.max_periods + MAX_POINTS
-        )
+        periods = long_periods(self.max_periods, plan)
+        ys, turns = long_samples(queue.members, self.states[members], groups, plan, periods)
         ends = self._ends(queue, ys, turns, left, groups)
         queue.age[members] = self.max_periods
         resumed = 0
@@ -186,7 +181,7 @@ class Witnesses:
             got = turns[k, max(lo - 1, 0) : r]
             turn_history[rows - len(got) :, k] = got
         period = np.asarray(
-            _settled(
+            settled_period_jit(
                 history,
                 np.minimum(left + 1, rows).astype(np.int32),
                 numbers["tol"],
@@ -197,7 +192,7 @@ class Witnesses:
                 True,
             )
         )
-        point, winding = (np.asarray(a) for a in _cycle_point(history, turn_history, period))
+        point, winding = (np.asarray(a) for a in cycle_point_jit(history, turn_history, period))
         horizon = float(numbers["horizon"])
         for k in range(count):
             r, g = int(left[k]), int(groups[k])
