@@ -15,7 +15,7 @@ members are independent to the last bit, `_integration/lanes.py`).
 
 import numpy as np
 
-__all__ = ["long_samples", "long_periods"]
+__all__ = ["long_samples", "long_periods", "settled_periods"]
 
 
 def long_periods(max_periods: int, plan) -> int:
@@ -24,6 +24,26 @@ def long_periods(max_periods: int, plan) -> int:
     from .registry import MAX_POINTS
 
     return max_periods + max(MAX_POINTS, plan.history)
+
+
+def settled_periods(history, age, plan, numbers) -> np.ndarray:
+    """The queue's settled test (`settled.settled_period`, long periods included) on
+    a long run's samples `history` (W, n, K) of which the last `age` (K,) are valid,
+    with the queue's `plan` and `numbers` (`tol`, `match_tol`): the period of each, 0
+    for none."""
+    from .settled import settled_period_jit
+
+    period = settled_period_jit(
+        history,
+        np.asarray(age, np.int32),
+        numbers["tol"],
+        plan.max_period,
+        plan.min_repeat,
+        plan.angles,
+        numbers["match_tol"],
+        True,
+    )
+    return np.asarray(period)
 
 
 def long_samples(members, states, groups, plan, periods: int):

@@ -25,10 +25,9 @@ device or two, for any batch. The cost is one member per attractor for `max_peri
 
 import numpy as np
 
-from .long_runs import long_periods, long_samples
+from .long_runs import long_periods, long_samples, settled_periods
 from .queue_step import HOME_APERIODIC, HOME_PERIODIC, NEW_APERIODIC, NEW_PERIODIC
 from .registry import MAX_POINTS
-from .settled import settled_period_jit
 
 __all__ = ["settle_points"]
 
@@ -59,18 +58,7 @@ def settle_points(members, registry, queue, plan, numbers) -> None:
     ys, turns = long_samples(members, states, groups, plan, long_periods(max_periods, plan))
     rows = plan.history
     history = np.moveaxis(ys[:, max_periods : max_periods + rows], 0, -1)
-    period = np.asarray(
-        settled_period_jit(
-            history,
-            np.full(len(ids), rows, np.int32),
-            numbers["tol"],
-            plan.max_period,
-            plan.min_repeat,
-            plan.angles,
-            numbers["match_tol"],
-            True,
-        )
-    )
+    period = settled_periods(history, np.full(len(ids), rows), plan, numbers)
     for k, i in enumerate(ids):
         found = registry.found[i]
         if found.kind == "periodic":

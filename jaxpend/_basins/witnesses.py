@@ -38,7 +38,7 @@ registered: refine `cells`.
 
 import numpy as np
 
-from .long_runs import long_periods, long_samples
+from .long_runs import long_periods, long_samples, settled_periods
 from .queue_step import (
     DIVERGED,
     HOME_APERIODIC,
@@ -49,7 +49,7 @@ from .queue_step import (
     UNSETTLED,
 )
 from .registry import max_distance
-from .settled import cycle_point_jit, settled_period_jit
+from .settled import cycle_point_jit
 
 __all__ = ["Witnesses", "Resumed"]
 
@@ -180,18 +180,7 @@ class Witnesses:
             # The turns on reaching sample j are turns[j - 1] (sample 0: its own start).
             got = turns[k, max(lo - 1, 0) : r]
             turn_history[rows - len(got) :, k] = got
-        period = np.asarray(
-            settled_period_jit(
-                history,
-                np.minimum(left + 1, rows).astype(np.int32),
-                numbers["tol"],
-                plan.max_period,
-                plan.min_repeat,
-                plan.angles,
-                numbers["match_tol"],
-                True,
-            )
-        )
+        period = settled_periods(history, np.minimum(left + 1, rows), plan, numbers)
         point, winding = (np.asarray(a) for a in cycle_point_jit(history, turn_history, period))
         horizon = float(numbers["horizon"])
         for k in range(count):
