@@ -301,3 +301,27 @@ def test_registry_warns_when_a_cycle_lies_in_a_chaotic_set():
     assert not registry.warnings  # judged once the attractors are final
     registry.check_inside()
     assert registry.warnings and "kept apart" in registry.warnings[0]
+
+
+def test_long_runs_come_in_chunks_with_the_same_bits(monkeypatch):
+    """The witnesses' and the points' pass holds at most `_CHUNK` members' samples at
+    once (a 2-D continuation can bring tens of thousands of witnesses): 20 chaotic
+    members in chunks of 8 give the bits of one pass of all 20."""
+    import jaxpend._basins.long_runs as long_runs
+    from jaxpend._basins.work_queue import Members
+
+    rng = np.random.default_rng(4)
+    states = rng.uniform(-2, 2, (20, 2))
+    members = Members(jaxpend.DampedDrivenPendulum(A=1.5), {}, states, 1)
+    groups = np.zeros(20, np.int64)
+
+    def run():
+        chunks = list(long_runs.long_samples(members, states, groups, PLAN, 40))
+        return [start for start, _, _ in chunks], np.concatenate([ys for _, ys, _ in chunks])
+
+    starts, whole = run()
+    assert starts == [0]
+    monkeypatch.setattr(long_runs, "_CHUNK", 8)
+    starts, chunked = run()
+    assert starts == [0, 8, 16] and chunked.shape == (20, 41, 2)
+    np.testing.assert_array_equal(chunked, whole)

@@ -8,14 +8,21 @@ integrates them at once, with the queue's method and steps (`QueuePlan`), and ke
 every period's sample (a few members x a few thousand periods).
 
 Both callers ask for the same number of periods (`long_periods`), and the members are
-padded to a power of two (at least 8) with copies of the last: one compile serves every
-long run of a search. A member's samples are the same bits whatever its batch-mates (the pass's
-members are independent to the last bit, `_integration/lanes.py`).
+padded to a power of two (at least 8, at most `_CHUNK` per pass) with copies of the
+last: one compile serves every long run of a search. A member's samples are the same
+bits whatever its batch-mates and its chunk (the pass's members are independent to the
+last bit, `_integration/lanes.py`).
 """
 
 import numpy as np
 
 __all__ = ["long_samples", "long_periods", "settled_periods"]
+
+# Members per pass: a chunk holds (members x periods) samples, 1024 x 2640 x 2
+# components in float64 = 43 MB at the defaults; a 2-D continuation can bring tens of
+# thousands of witnesses. Every chunk has this many members (the last padded), or, for
+# fewer members in all, their count rounded up to a power of two: one compile.
+_CHUNK = 1024
 
 
 def long_periods(max_periods: int, plan) -> int:
@@ -47,23 +54,30 @@ def settled_periods(history, age, plan, numbers) -> np.ndarray:
 
 
 def long_samples(members, states, groups, plan, periods: int):
-    """(ys (K, periods + 1, n), turns (K, periods)): the states after 0..`periods` drive
-    periods of the K members started from `states` (K, n) at parameter values `groups`
-    (K,) of `members` (`work_queue.Members`), angles wrapped, and the whole turns of the
-    first angle between consecutive samples. `plan`: the queue's `QueuePlan`."""
+    """Yields `(start, ys, turns)` for consecutive chunks of the K members started from
+    `states` (K, n) at parameter values `groups` (K,) of `members`
+    (`work_queue.Members`): `ys` (k, periods + 1, n) their states after 0..`periods`
+    drive periods (angles wrapped) and `turns` (k, periods) the whole turns of the
+    first angle between consecutive samples, for members `start` .. `start + k - 1`.
+    `plan`: the queue's `QueuePlan`. Callers keep what they need of each chunk: at
+    most `_CHUNK` members' samples are held at once."""
     from .._analysis.section import stroboscope
 
     states = np.asarray(states, float).reshape(len(groups), -1)
+    groups = np.asarray(groups)
     count = len(groups)
-    size = max(8, 1 << (count - 1).bit_length())
-    index = np.concatenate([np.arange(count), np.full(size - count, count - 1)])
-    section = stroboscope(
-        members.model(np.asarray(groups)[index]),
-        states[index].T,
-        transient=0,
-        samples=periods + 1,
-        solver=plan.stepper,
-        steps_per_period=plan.steps_per_period,
-        precision=plan.precision,
-    )
-    return np.asarray(section.ys)[:count], np.asarray(section.turns)[:count]
+    size = min(_CHUNK, max(8, 1 << (count - 1).bit_length()))
+    for start in range(0, count, size):
+        stop = min(start + size, count)
+        index = np.concatenate([np.arange(start, stop), np.full(size - (stop - start), stop - 1)])
+        section = stroboscope(
+            members.model(groups[index]),
+            states[index].T,
+            transient=0,
+            samples=periods + 1,
+            solver=plan.stepper,
+            steps_per_period=plan.steps_per_period,
+            precision=plan.precision,
+        )
+        k = stop - start
+        yield start, np.asarray(section.ys)[:k], np.asarray(section.turns)[:k]

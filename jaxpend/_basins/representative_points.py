@@ -55,9 +55,15 @@ def settle_points(members, registry, queue, plan, numbers) -> None:
     chosen = np.asarray([first[i] for i in ids], np.int64)
     groups = chosen % members.groups
     states = members.states[chosen // members.groups]
-    ys, turns = long_samples(members, states, groups, plan, long_periods(max_periods, plan))
     rows = plan.history
-    history = np.moveaxis(ys[:, max_periods : max_periods + rows], 0, -1)
+    after, rotation = [], []  # each member's samples from max_periods on, mean turns
+    for _, ys, turns in long_samples(
+        members, states, groups, plan, long_periods(max_periods, plan)
+    ):
+        after.append(ys[:, max_periods:])
+        rotation.append(np.mean(turns[:, max_periods : max_periods + MAX_POINTS - 1], axis=1))
+    after, rotation = np.concatenate(after), np.concatenate(rotation)
+    history = np.moveaxis(after[:, :rows], 0, -1)
     period = settled_periods(history, np.full(len(ids), rows), plan, numbers)
     for k, i in enumerate(ids):
         found = registry.found[i]
@@ -68,7 +74,7 @@ def settle_points(members, registry, queue, plan, numbers) -> None:
             found.points = np.roll(cycle, -int(np.argmin(cycle[:, 0])), axis=0)
             found.point = found.points[0]
         else:
-            found.points = ys[k, max_periods : max_periods + MAX_POINTS]
+            found.points = after[k, :MAX_POINTS]
             found.point = found.points[0]
-            found.rotation = float(np.mean(turns[k, max_periods : max_periods + MAX_POINTS - 1]))
+            found.rotation = float(rotation[k])
         found.cells = np.unique(registry.cells.index_np(found.points))

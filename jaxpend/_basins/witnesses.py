@@ -138,15 +138,13 @@ class Witnesses:
         docstring); False when none was pending."""
         if not self.pending:
             return False
-        registry, plan = queue.registry, queue.plan
+        registry = queue.registry
         members = np.fromiter(self.pending, np.int64, len(self.pending))
         found = np.asarray([self.pending[m] for m in members], np.int64)
         self.pending = {}
         groups = members % queue.members.groups
         left = self.max_periods - queue.age[members]
-        periods = long_periods(self.max_periods, plan)
-        ys, turns = long_samples(queue.members, self.states[members], groups, plan, periods)
-        ends = self._ends(queue, ys, turns, left, groups)
+        ends = self._ends(queue, self._windows(queue, members, groups, left), left, groups)
         queue.age[members] = self.max_periods
         resumed = 0
         for member, i, (code, attractor) in zip(members, found, ends):
@@ -164,32 +162,44 @@ class Witnesses:
         queue.progress.finished(finished)
         return True
 
-    def _ends(self, queue, ys, turns, left, groups):
+    def _windows(self, queue, members, groups, left):
+        """(history (W, n, K), turn history (W, K), bounded (K,)): each witness's last
+        W = `plan.history` samples when its `left` periods are run (NaN before its own
+        start), the turns on reaching them, and whether it stayed finite and within
+        the horizon; read chunk by chunk from the long pass."""
+        plan, rows = queue.plan, queue.plan.history
+        count, n = len(members), queue.plan.n
+        history = np.full((rows, n, count), np.nan, self.states.dtype)
+        turn_history = np.zeros((rows, count), np.int32)
+        bounded = np.zeros(count, bool)
+        horizon = float(queue.numbers["horizon"])
+        periods = long_periods(self.max_periods, plan)
+        states = self.states[members]
+        for start, ys, turns in long_samples(queue.members, states, groups, plan, periods):
+            for j in range(len(ys)):
+                k, r = start + j, int(left[start + j])
+                lo = max(0, r + 1 - rows)
+                history[rows - (r + 1 - lo) :, :, k] = ys[j, lo : r + 1]
+                # The turns on reaching sample i are turns[i - 1] (sample 0: its start).
+                got = turns[j, max(lo - 1, 0) : r]
+                turn_history[rows - len(got) :, k] = got
+                run = ys[j, 1 : r + 1]
+                far = [np.abs(run[:, c]) > horizon for c in range(n) if c not in plan.angles]
+                bounded[k] = np.isfinite(run).all() and not any(f.any() for f in far)
+        return history, turn_history, bounded
+
+    def _ends(self, queue, windows, left, groups):
         """Per witness, (code, attractor) where it left its set (diverged, home on a
         known cycle, or settled on a cycle of its own), else (None, -1)."""
         registry, plan, numbers = queue.registry, queue.plan, queue.numbers
+        history, turn_history, bounded = windows
         rows, count = plan.history, len(left)
-        n = ys.shape[-1]
-        history = np.full((rows, n, count), np.nan, ys.dtype)
-        turn_history = np.zeros((rows, count), np.int32)
-        ends = []
-        for k in range(count):
-            r = int(left[k])
-            lo = max(0, r + 1 - rows)
-            history[rows - (r + 1 - lo) :, :, k] = ys[k, lo : r + 1]
-            # The turns on reaching sample j are turns[j - 1] (sample 0: its own start).
-            got = turns[k, max(lo - 1, 0) : r]
-            turn_history[rows - len(got) :, k] = got
         period = settled_periods(history, np.minimum(left + 1, rows), plan, numbers)
         point, winding = (np.asarray(a) for a in cycle_point_jit(history, turn_history, period))
-        horizon = float(numbers["horizon"])
+        ends = []
         for k in range(count):
-            r, g = int(left[k]), int(groups[k])
-            run = ys[k, 1 : r + 1]
-            bounded = np.isfinite(run).all() and all(
-                (np.abs(run[:, c]) <= horizon).all() for c in range(n) if c not in plan.angles
-            )
-            if not bounded:
+            g = int(groups[k])
+            if not bounded[k]:
                 ends.append((DIVERGED, -1))
                 continue
             home = self._home(registry, g, history[rows - plan.consecutive :, :, k], numbers)
