@@ -32,6 +32,25 @@ def rhs_odeint(y, t, A):
     return rhs(t, y, A)
 
 
+# The brief's rule: a time taken at a 1-minute load average above this, on 2 cores, is
+# not a figure. The average also holds the script's own last run (it decays with a time
+# constant of a minute), so a script waits for it to fall before each timed run.
+QUIET_LOAD = 1.5
+
+
+def wait_for_quiet(limit: float = QUIET_LOAD, timeout: float = 120.0) -> float:
+    """Wait until the 1-minute load average is at most `limit` (what ran before, this
+    script's own runs included, has died down), at most `timeout` seconds; returns the
+    load average then. Above `limit` after the wait, something else is running: the
+    time that follows is provisional."""
+    deadline = time.monotonic() + timeout
+    load = os.getloadavg()[0]
+    while load > limit and time.monotonic() < deadline:
+        time.sleep(2.0)
+        load = os.getloadavg()[0]
+    return load
+
+
 _REF_CACHE = {}
 
 

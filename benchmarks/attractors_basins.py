@@ -9,8 +9,9 @@ on), in turns, each once cold (an empty compile cache) and `--repeats` times war
 times are whole processes (import, compile or cache load, integration, npz). The labels
 are compared where both settle: `basins`' label > 0 (a periodic attractor after 300 +
 200 periods) and ours > 0; each of our attractors is matched to `basins`' by its cycle
-point (within 1e-3). The machine's load average is recorded beside every time: a time
-taken at load > 1.5 on 2 cores is provisional.
+point (within 1e-3). Each run waits (up to 2 minutes) for the load average to fall to
+1.5, its own previous run included (`_common.wait_for_quiet`); the load average then is
+recorded beside the time, and a time taken above 1.5 on 2 cores is provisional.
 
     python benchmarks/attractors_basins.py            # 512 x 512 (basins: minutes)
     python benchmarks/attractors_basins.py --n 128 --repeats 1
@@ -25,6 +26,7 @@ import sys
 import tempfile
 import time
 
+import _common as C
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -38,7 +40,7 @@ def command(name, n, out):
 
 
 def timed(argv, env):
-    load = os.getloadavg()[0]
+    load = C.wait_for_quiet()
     start = time.perf_counter()
     done = subprocess.run(argv, env=env, capture_output=True, text=True, cwd=ROOT)
     seconds = time.perf_counter() - start

@@ -11,7 +11,8 @@ orbits die and a cross-well orbit and chaos take over; a large period-1 orbit ab
 
 The command is timed as a whole process (import, compile, the continuation, the npz
 and the figure), once with an empty compile cache and `--repeats` times warm, with the
-load average beside each time (above 1.5 on 2 cores: provisional).
+load average beside each time, taken after waiting (up to 2 minutes) for it to fall to
+1.5 (`_common.wait_for_quiet`); above 1.5 on 2 cores the time is provisional.
 
     python benchmarks/attractors_continuation.py [--samples 10000] [--values 100]
 """
@@ -25,6 +26,7 @@ import sys
 import tempfile
 import time
 
+import _common as C
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -57,7 +59,7 @@ def main():
     runs = []
     try:
         for repeat in range(args.repeats + 1):
-            load = os.getloadavg()[0]
+            load = C.wait_for_quiet()
             start = time.perf_counter()
             done = subprocess.run(
                 command(args.samples, args.values, out, plot),

@@ -9,6 +9,8 @@ Each run is a whole process (imports, compiles, integration, classification), py
 first, then jaxpend, `--repeats` times; pybasin's solution cache is off. jaxpend runs
 twice each time: cold (it compiles) and warm, with the persistent compile cache its
 command line keeps (an empty folder of its own first); the ratio is given for both.
+Each run first waits (up to 2 minutes) for the load average to fall to 1.5, the
+previous run included (`_common.wait_for_quiet`); the load then is recorded beside it.
 Fractions are compared per attractor (matched through pybasin's template initial
 states, which jaxpend also follows) by z = (f_jaxpend - f_pybasin) / sqrt(SE_1^2 +
 SE_2^2), the two estimates being independent samples: jaxpend's N seeded states (the
@@ -31,6 +33,7 @@ import subprocess
 import sys
 import tempfile
 
+import _common as C
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -45,7 +48,7 @@ BSTAB = {
 
 
 def _run(argv, env=None):
-    load = os.getloadavg()[0]
+    load = C.wait_for_quiet()
     done = subprocess.run(argv, capture_output=True, text=True, env=env, cwd=ROOT)
     if done.returncode:
         raise SystemExit(f"{' '.join(argv)} failed:\n{done.stderr[-3000:]}")
