@@ -192,12 +192,15 @@ def test_a_chaotic_transient_is_no_attractor_whatever_the_schedule():
     # The cycle's points come from the first member: the same bits beside another mate.
     again = find_attractors(duffing, y0=result.initial_states[[0, 5]], **COMMON)
     np.testing.assert_array_equal(again.attractors[0].points, result.attractors[0].points)
-    # After 2000 periods (beyond every member's settling) each one sits on the cycle
-    # (to 1e-6, the period tolerance its point was found to).
+    # After 2000 periods each one sits on the cycle point, which comes from a member
+    # after 2000 periods too: to rounding. Every member settled within home_tol by 1744
+    # periods, and the 256 periods since contract them to 1.5e-14 (measured); 1e-12
+    # leaves room for the rounding of other machines, 1e6 times below the 1e-6 that
+    # would tell a neighbouring cycle point.
     states = result.initial_states.T
     last = jaxpend.stroboscope(duffing, (states[0], states[1]), transient=2000, samples=1)
     point = result.attractors[0].points[0]
-    np.testing.assert_allclose(np.asarray(last.ys)[:, 0], np.tile(point, (200, 1)), atol=1e-6)
+    np.testing.assert_allclose(np.asarray(last.ys)[:, 0], np.tile(point, (200, 1)), atol=1e-12)
 
 
 @pytest.mark.parametrize(

@@ -121,23 +121,25 @@ class Witnesses:
                     change -= 1
         return change
 
-    def _resume(self, queue, member) -> int:
-        """1 if `member` waits to continue from where it stopped, 0 if it has no
-        periods left (then it is unsettled)."""
-        queue.attractor[member] = -1
-        age = int(queue.age[member])
-        if age >= self.max_periods:
-            queue.code[member] = UNSETTLED
-            return 0
-        queue.code[member] = RUNNING
-        self.resumed.push(member, self.states[member], age)
-        return 1
+    def _resume(self, queue, members) -> int:
+        """The members `members` wait to continue from where they stopped, but those
+        with no periods left, which are unsettled; returns how many wait."""
+        members = np.atleast_1d(np.asarray(members, np.int64))
+        queue.attractor[members] = -1
+        ages = queue.age[members]
+        spent = ages >= self.max_periods
+        queue.code[members[spent]] = UNSETTLED
+        going = members[~spent]
+        queue.code[going] = RUNNING
+        self.resumed.push(going, self.states[going], ages[~spent])
+        return len(going)
 
-    def resolve(self, queue) -> bool:
+    def resolve(self, queue) -> int:
         """Run the pending witnesses to `max_periods` and act on their ends (module
-        docstring); False when none was pending."""
+        docstring). Returns the change in the count of finished members: the witnesses
+        less the members resumed (0 when none was pending)."""
         if not self.pending:
-            return False
+            return 0
         registry = queue.registry
         members = np.fromiter(self.pending, np.int64, len(self.pending))
         found = np.asarray([self.pending[m] for m in members], np.int64)
@@ -157,10 +159,7 @@ class Witnesses:
                 live = registry.live(root)
                 queue.code[member] = NEW_APERIODIC if live else UNSETTLED
                 queue.attractor[member] = root if live else -1
-        finished = len(members) - resumed
-        queue.finished += finished
-        queue.progress.finished(finished)
-        return True
+        return len(members) - resumed
 
     def _windows(self, queue, members, groups, left):
         """(history (W, n, K), turn history (W, K), bounded (K,)): each witness's last
@@ -230,12 +229,11 @@ class Witnesses:
         """Attractor `found` was a transient: dropped, and every member that stopped on
         it resumed. Returns how many resumed."""
         registry = queue.registry
+        if registry.root(found) in registry.dropped:  # another witness of it left first
+            return 0
         root = registry.drop(found)
         stopped = np.flatnonzero(
             np.isin(queue.code, (HOME_APERIODIC, NEW_APERIODIC)) & (queue.attractor >= 0)
         )
         table = np.asarray([registry.root(i) for i in range(len(registry.found))], np.int64)
-        resumed = 0
-        for member in stopped[table[queue.attractor[stopped]] == root]:
-            resumed += self._resume(queue, int(member))
-        return resumed
+        return self._resume(queue, stopped[table[queue.attractor[stopped]] == root])

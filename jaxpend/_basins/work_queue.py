@@ -294,10 +294,13 @@ class _Queue:
         def states_of(mask):
             return self.chunks.field("y", self.size)[:, slots[mask]].T
 
-        finished = self.witnesses.settle(self, members, codes, states_of)
-        self.progress.finished(finished)
-        self.finished += finished
+        self.count_finished(self.witnesses.settle(self, members, codes, states_of))
         self.fill(done | (self.member < 0))
+
+    def count_finished(self, change: int) -> None:
+        """`change` more members finished (fewer where members resumed)."""
+        self.progress.finished(change)
+        self.finished += change
 
     def _periodic(self, report, slot, group, read) -> int:
         period = int(report["period"][slot])
@@ -396,7 +399,7 @@ class _Queue:
                 # Every member has had a slot: the witnesses' runs decide now
                 # (`witnesses.py`), and the members of a transient they find resume
                 # beside the tail.
-                self.witnesses.resolve(self)
+                self.count_finished(self.witnesses.resolve(self))
                 self.make_room(full)
                 self.fill(self.member < 0)
             if not self.busy():
