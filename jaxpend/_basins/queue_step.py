@@ -198,7 +198,9 @@ def empty_carry(plan: QueuePlan, size: int, dtype) -> QueueCarry:
 
 
 def _periodic_home(plan, latest, tables, group, home_tol):
-    """The periodic entry each slot's `latest` samples (C, n, B) are all near, or -1."""
+    """The periodic entry each slot's `latest` samples (C, n, B) are all near, or -1.
+    The witnesses' end (`witnesses.Witnesses._home`) asks the same on the host: change
+    both."""
     entries = plan.periodic_entries
     far = jnp.full((latest.shape[0], latest.shape[2], entries), jnp.inf, latest.dtype)
 

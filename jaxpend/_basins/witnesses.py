@@ -216,7 +216,8 @@ class Witnesses:
     @staticmethod
     def _home(registry, group, latest, numbers) -> int:
         """The known periodic attractor of `group` whose cycle points the samples
-        `latest` (c, n) all lie within `home_tol` of (the queue's home test), or -1."""
+        `latest` (c, n) all lie within `home_tol` of, or -1: the queue's home test
+        (`queue_step._periodic_home`, on the device) on the host; change both."""
         tol = float(numbers["home_tol"])
         for i in registry.periodic[group]:
             cycle = registry.found[i].points
